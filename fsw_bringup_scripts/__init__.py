@@ -1,0 +1,1 @@
+"""fsw_bringup_scripts."""

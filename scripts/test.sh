@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# Set up .venv (project + ROS 2 Jazzy wheels + test tools) and run the whole test suite.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+source .venv/bin/activate
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+export AMENT_PREFIX_PATH="$PWD/.venv${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
+ruff check .
+python -m pytest -q "$@"
