@@ -271,7 +271,7 @@ def linearize(
                         sensor_elastic_rotation=sensor_elastic_rotation)
     A, B, C, D = batch_matrices(coef, velocity)
     return control.ss(A[0], B[0], C[0], D[0], states=list(coef.states), inputs=list(INPUTS),
-                      outputs=list(coef.outputs), name=f"fsw_{int(round(velocity))}")
+                      outputs=list(coef.outputs), name=f"fsw_{round(velocity)}")
 
 
 def linearize_batch(velocities, **kwargs) -> tuple[np.ndarray, ...]:
