@@ -1,0 +1,123 @@
+"""Implementations of a design: state feedback (Eq. 6) and output feedback (Eqs. 8, 9, 12).
+
+Output feedback measures y = (u0, n_z, theta, q) = C x + D u. The output gains follow from the
+state gains at the design condition, Eq. (8):
+
+    G_y = (I + G_x C^-1 D)^-1 G_x C^-1,   G_thetac,y = (I + G_x C^-1 D)^-1 G_thetac
+
+(the stick gain is transformed too, so that output and state feedback are the same law at the
+design point, stick included). At any flight condition, rigid or flexible, the law
+u = G_y y + G_thetac,y theta_c with y = C x + D u (+ D_gust w) gives Eqs. (9)/(12):
+
+    u = (I - G_y D)^-1 (G_y C x + G_y D_gust w + G_thetac,y theta_c).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control
+import numpy as np
+
+from fsw_plant.model import DISTURBANCES, MEASUREMENTS
+from fsw_sas.synthesis import STICK_STATE, Design
+
+
+class ImplementationError(ValueError):
+    """A law cannot be implemented on the given plant (singular C, missing names...)."""
+
+
+@dataclass(frozen=True)
+class OutputFeedbackLaw:
+    """u = G_y y + G_thetac theta_c on the measurements ``outputs`` (paper's sign)."""
+
+    G_y: np.ndarray
+    G_thetac: np.ndarray
+    surfaces: tuple[str, ...]
+    outputs: tuple[str, ...] = MEASUREMENTS
+
+
+def _columns(plant: control.StateSpace, surfaces: tuple[str, ...]) -> list[int]:
+    missing = [s for s in surfaces if s not in plant.input_labels]
+    if missing:
+        raise ImplementationError(f"plant has no input {missing[0]!r}")
+    return [plant.input_labels.index(s) for s in surfaces]
+
+
+def _rows(plant: control.StateSpace, outputs: tuple[str, ...]) -> list[int]:
+    missing = [y for y in outputs if y not in plant.output_labels]
+    if missing:
+        raise ImplementationError(f"plant has no output {missing[0]!r}")
+    return [plant.output_labels.index(y) for y in outputs]
+
+
+def output_feedback_law(design: Design, plant: control.StateSpace,
+                        outputs: tuple[str, ...] = MEASUREMENTS) -> OutputFeedbackLaw:
+    """Eq. (8): output gains from the state gains with C, D of ``plant`` (the design model).
+
+    C (outputs x states) must be square and invertible: this is the rigid design model with
+    y = (u0, n_z, theta, q). Raises ImplementationError otherwise.
+    """
+    if tuple(plant.state_labels) != design.states:
+        raise ImplementationError("plant states differ from the design's states")
+    rows = _rows(plant, outputs)
+    C = plant.C[rows]
+    D = plant.D[np.ix_(rows, _columns(plant, design.surfaces))]
+    if C.shape[0] != C.shape[1]:
+        raise ImplementationError(
+            f"C is {C.shape[0]}x{C.shape[1]}, not square: Eq. (8) needs C^-1; design the "
+            "output feedback on the rigid model (4 states, 4 measurements)")
+    if np.linalg.cond(C) > 1e12:
+        raise ImplementationError(f"C is singular (condition number {np.linalg.cond(C):.3g})")
+    Cinv = np.linalg.inv(C)
+    m = len(design.surfaces)
+    left = np.eye(m) + design.G_x @ Cinv @ D
+    G_y = np.linalg.solve(left, design.G_x @ Cinv)
+    G_c = np.linalg.solve(left, design.G_thetac)
+    return OutputFeedbackLaw(G_y=G_y, G_thetac=G_c, surfaces=design.surfaces, outputs=outputs)
+
+
+def _closed_system(plant, surfaces, K_x, K_w, K_c, name):
+    """Named closed loop for u = K_x x + K_w w + K_c theta_c; inputs (theta_c, gust)."""
+    cols = _columns(plant, surfaces)
+    w_cols = [plant.input_labels.index(d) for d in DISTURBANCES]
+    A, B, C, D = plant.A, plant.B, plant.C, plant.D
+    Bs, Bw = B[:, cols], B[:, w_cols]
+    Ds, Dw = D[:, cols], D[:, w_cols]
+    A_cl = A + Bs @ K_x
+    B_cl = np.hstack([Bs @ K_c[:, None], Bw + Bs @ K_w])
+    C_cl = np.vstack([C + Ds @ K_x, K_x])
+    D_cl = np.vstack([np.hstack([Ds @ K_c[:, None], Dw + Ds @ K_w]),
+                      np.hstack([K_c[:, None], K_w])])
+    return control.ss(A_cl, B_cl, C_cl, D_cl, states=list(plant.state_labels),
+                      inputs=[STICK_STATE, *DISTURBANCES],
+                      outputs=[*plant.output_labels, *surfaces], name=name)
+
+
+def state_feedback_loop(plant: control.StateSpace, design: Design) -> control.StateSpace:
+    """Eq. (6): u = G_x x + G_thetac theta_c on ``plant`` (same states as the design).
+
+    The result has inputs (theta_c, gust) and outputs the plant's outputs then the surfaces.
+    """
+    if tuple(plant.state_labels) != design.states:
+        raise ImplementationError(
+            "state feedback needs the design's states on the plant; use output feedback to "
+            "fly a rigid design on the flexible aircraft")
+    m = len(design.surfaces)
+    return _closed_system(plant, design.surfaces, design.G_x, np.zeros((m, 1)),
+                          design.G_thetac, "state_feedback")
+
+
+def output_feedback_loop(plant: control.StateSpace, law: OutputFeedbackLaw) -> control.StateSpace:
+    """Eqs. (9)/(12): the output-feedback law on ``plant`` (any velocity, rigid or flexible)."""
+    rows = _rows(plant, law.outputs)
+    cols = _columns(plant, law.surfaces)
+    w_cols = [plant.input_labels.index(d) for d in DISTURBANCES]
+    C, Ds, Dw = plant.C[rows], plant.D[np.ix_(rows, cols)], plant.D[np.ix_(rows, w_cols)]
+    loop = np.eye(len(law.surfaces)) - law.G_y @ Ds
+    if np.linalg.cond(loop) > 1e12:
+        raise ImplementationError("I - G_y D is singular: the algebraic loop has no solution")
+    K_x = np.linalg.solve(loop, law.G_y @ C)
+    K_w = np.linalg.solve(loop, law.G_y @ Dw)
+    K_c = np.linalg.solve(loop, law.G_thetac)
+    return _closed_system(plant, law.surfaces, K_x, K_w, K_c, "output_feedback")
