@@ -128,15 +128,18 @@ def _check_consistency(ac: Aircraft, path: Path) -> None:
 DEFAULT_AIRCRAFT_FILE = "aircraft.json"
 
 
+def default_aircraft_path() -> Path:
+    """The packaged Table 1 file."""
+    return Path(str(resources.files("fsw_plant") / "data" / DEFAULT_AIRCRAFT_FILE))
+
+
 def load_aircraft(path: str | Path | None = None) -> Aircraft:
     """Load and validate Table 1 data; ``None`` loads the packaged paper data.
 
     Raises DataFileError with the file and field for a missing, mistyped, non-positive
     or inconsistent value (for example area, span and chord that disagree).
     """
-    if path is None:
-        path = Path(str(resources.files("fsw_plant") / "data" / DEFAULT_AIRCRAFT_FILE))
-    path = Path(path)
+    path = Path(path) if path is not None else default_aircraft_path()
     data = _read_json(path)
     values = {}
     for name, (unit, positive) in FIELDS.items():
