@@ -1,0 +1,359 @@
+"""The plant node ``fsw_plant``: the linear FSW aircraft stepped exactly (ZOH) at dt.
+
+Topics (SI, REP 103; conversions in fsw_plant.ros_units), every message stamped with the sim
+time t_k = k dt of its sample:
+
+- publishes ``/clock`` (t_k), ``/fsw/state`` (JointState, name = state names, position = x_k),
+  ``/fsw/measurements`` (JointState, all model outputs y_k: u0, n_z, theta, q [, Z_T, Z_T_dot]),
+  ``/diagnostics`` (1 Hz wall and at every lockstep timeout);
+- subscribes ``/fsw/surfaces`` (JointState, flaperon/canard rad) and ``/fsw/gust``
+  (Vector3Stamped, z = vertical gust m/s, positive up).
+
+Sampled-data convention: ``y_k = C x_k + D v_{k-1}``, the surfaces and gust still held from the
+previous step when t_k is sampled; the sample v_k received for t_k is held over [t_k, t_k+1).
+
+Lockstep protocol (``mode = lockstep``): the plant publishes clock, state and measurements of
+step k, then advances to k+1 only when surfaces stamped t_k have arrived and, if any
+``/fsw/gust`` publisher exists at that moment, the gust stamped t_k. Messages with other stamps
+are ignored. Step 0 is published once a ``/fsw/measurements`` subscriber and a
+``/fsw/surfaces`` publisher (and, with ``expect_gust``, a ``/fsw/gust`` publisher) are
+discovered. If nothing arrives within ``lockstep_timeout`` s of wall time the plant logs it,
+publishes an ERROR on /diagnostics and republishes step k (a late peer can still answer).
+
+Realtime (``mode = realtime``): a wall timer at dt advances with whatever surfaces/gust were
+last received; a step whose surfaces were not back before the next tick counts as missed, a
+reply arriving after that as late; measurement-to-surface latency is reported on /diagnostics.
+
+Parameters: ``velocity_ft_s`` (ft/s, the paper's unit, settable at run time: re-linearizes and
+re-discretizes, the state is kept), ``flexible``, ``dt`` (s), ``mode``, ``duration`` (s of sim
+time, 0 = forever), ``initial_state`` (paper's units in state order, empty = trim),
+``lockstep_timeout`` (s wall), ``expect_gust``, ``exit_at_end``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import deque
+from collections.abc import Sequence
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Vector3Stamped
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    ParameterDescriptor,
+    ParameterType,
+    SetParametersResult,
+)
+from rclpy.context import Context
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from fsw_plant.discrete import discretize
+from fsw_plant.model import INPUTS, SURFACES, VELOCITY_RANGE, linearize
+from fsw_plant.ros_runtime import DATA_QOS, ERROR, OK, WARN, StopFlag, diagnostic_array, status
+from fsw_plant.ros_units import from_si, gust_from_si, split_ns, stamp_ns, to_si
+
+MODES = ("lockstep", "realtime")
+_GUST = INPUTS.index("gust")
+_SURFACE_COLUMNS = {name: INPUTS.index(name) for name in SURFACES}
+
+
+def _descriptor(text: str, low: float | None = None, high: float | None = None,
+                read_only: bool = False) -> ParameterDescriptor:
+    ranges = [FloatingPointRange(from_value=low, to_value=high)] if low is not None else []
+    return ParameterDescriptor(description=text, floating_point_range=ranges,
+                               read_only=read_only)
+
+
+def _percentile(values: Sequence[float], p: float) -> float:
+    return float(np.percentile(np.asarray(values), p)) if values else math.nan
+
+
+class PlantNode(Node):
+    """Thin ROS adapter around fsw_plant.model/discrete; see the module docstring."""
+
+    def __init__(self, context: Context | None = None, stop: StopFlag | None = None,
+                 name: str = "fsw_plant", **kwargs) -> None:
+        super().__init__(name, context=context, **kwargs)
+        self._stop = stop
+        self.declare_parameter("velocity_ft_s", 1000.0, _descriptor(
+            "true airspeed, ft/s (the paper's unit); settable at run time", *VELOCITY_RANGE))
+        self.declare_parameter("flexible", True, ParameterDescriptor(
+            description="true: 6-state model with wing bending; false: rigid 4-state",
+            read_only=True))
+        self.declare_parameter("dt", 0.001, _descriptor("sample time, s", 1e-5, 0.1, True))
+        self.declare_parameter("mode", "lockstep", ParameterDescriptor(
+            description="lockstep (advance when the SAS answered) or realtime (wall timer)",
+            read_only=True, additional_constraints="one of: lockstep, realtime"))
+        self.declare_parameter("duration", 0.0, _descriptor(
+            "sim time after which the plant stops stepping, s; 0 = run forever", 0.0, 1e6))
+        self.declare_parameter("initial_state", Parameter.Type.DOUBLE_ARRAY, ParameterDescriptor(
+            description="x_0 in the paper's units, state order; empty = zeros (trim)",
+            type=ParameterType.PARAMETER_DOUBLE_ARRAY, read_only=True))
+        self.declare_parameter("lockstep_timeout", 1.0, _descriptor(
+            "wall time without an answer before a lockstep timeout is reported, s", 0.01, 3600.0))
+        self.declare_parameter("expect_gust", False, ParameterDescriptor(
+            description="lockstep: do not publish step 0 before a /fsw/gust publisher exists",
+            read_only=True))
+        self.declare_parameter("exit_at_end", True, ParameterDescriptor(
+            description="ask the process to exit when duration is reached", read_only=True))
+        self.add_on_set_parameters_callback(self._validate)
+        self.add_post_set_parameters_callback(self._apply)
+
+        p = self.get_parameter
+        self.mode = p("mode").value
+        if self.mode not in MODES:
+            raise ValueError(f"mode must be one of {MODES}, got {self.mode!r}")
+        self.flexible = bool(p("flexible").value)
+        self.dt_ns = round(float(p("dt").value) * 1e9)
+        self.dt = self.dt_ns * 1e-9
+        self._relinearize(float(p("velocity_ft_s").value))
+        x0 = p("initial_state").value
+        x0 = np.zeros(len(self.states)) if x0 is None or len(x0) == 0 else np.array(x0, float)
+        if x0.shape != (len(self.states),) or not np.all(np.isfinite(x0)):
+            raise ValueError(f"initial_state needs {len(self.states)} finite values "
+                             f"({', '.join(self.states)})")
+        self.x = x0
+        self.v_held = np.zeros(len(INPUTS))
+        self.k = 0
+        self.finished = False
+        self.started = False
+        self.timeouts = 0
+        self.missed = 0
+        self.late = 0
+        self.latencies: deque[float] = deque(maxlen=200_000)
+        self._surfaces: np.ndarray | None = None
+        self._gust: float | None = None
+        self._published_at: dict[int, float] = {}
+        self._last_publish = time.monotonic()
+        self._created = time.monotonic()
+        self._timeout_reason = ""
+
+        self._pub_clock = self.create_publisher(Clock, "/clock", DATA_QOS)
+        self._pub_state = self.create_publisher(JointState, "/fsw/state", DATA_QOS)
+        self._pub_meas = self.create_publisher(JointState, "/fsw/measurements", DATA_QOS)
+        self._pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.create_subscription(JointState, "/fsw/surfaces", self._on_surfaces, DATA_QOS)
+        self.create_subscription(Vector3Stamped, "/fsw/gust", self._on_gust, DATA_QOS)
+        self.create_timer(1.0, self._publish_diagnostics)
+        if self.mode == "lockstep":
+            timeout = float(p("lockstep_timeout").value)
+            self._watchdog = self.create_timer(min(0.05, timeout / 4.0), self._on_watchdog)
+        else:
+            self._ticker = self.create_timer(self.dt, self._on_tick)
+            self.started = True
+            self._publish_sample()
+
+    # -- model ------------------------------------------------------------------------------
+    def _relinearize(self, velocity_ft_s: float) -> None:
+        plant = linearize(velocity_ft_s, flexible=self.flexible)
+        self.velocity_ft_s = velocity_ft_s
+        self.states = tuple(plant.state_labels)
+        self.outputs = tuple(plant.output_labels)
+        self.C, self.D = np.asarray(plant.C), np.asarray(plant.D)
+        self.Ad, self.Bd = discretize(plant.A, plant.B, self.dt)
+
+    def _validate(self, params: list[Parameter]) -> SetParametersResult:
+        for param in params:
+            if param.name == "velocity_ft_s":
+                v = param.value
+                if not isinstance(v, float) or not VELOCITY_RANGE[0] <= v <= VELOCITY_RANGE[1]:
+                    return SetParametersResult(successful=False, reason=(
+                        f"velocity_ft_s must be a float in [{VELOCITY_RANGE[0]:g}, "
+                        f"{VELOCITY_RANGE[1]:g}] ft/s, got {v!r}"))
+            elif param.name == "duration" and not (isinstance(param.value, float)
+                                                   and 0.0 <= param.value < math.inf):
+                return SetParametersResult(successful=False,
+                                           reason="duration must be a float >= 0 s")
+            elif param.name == "lockstep_timeout" and not (isinstance(param.value, float)
+                                                           and param.value > 0.0):
+                return SetParametersResult(successful=False,
+                                           reason="lockstep_timeout must be a float > 0 s")
+        return SetParametersResult(successful=True)
+
+    def _apply(self, params: list[Parameter]) -> None:
+        for param in params:
+            if param.name == "velocity_ft_s" and hasattr(self, "Ad"):
+                self._relinearize(float(param.value))
+
+    # -- stepping ---------------------------------------------------------------------------
+    @property
+    def t_ns(self) -> int:
+        """Sim time of the current sample k, ns."""
+        return self.k * self.dt_ns
+
+    def measurement(self) -> np.ndarray:
+        """y_k = C x_k + D v_{k-1} in the paper's units (all outputs)."""
+        return self.C @ self.x + self.D @ self.v_held
+
+    def _publish_sample(self) -> None:
+        sec, nanosec = split_ns(self.t_ns)
+        clock = Clock()
+        clock.clock.sec, clock.clock.nanosec = sec, nanosec
+        self._pub_clock.publish(clock)
+        state = JointState(name=list(self.states), position=to_si(self.states, self.x).tolist())
+        state.header.stamp = clock.clock
+        meas = JointState(name=list(self.outputs),
+                          position=to_si(self.outputs, self.measurement()).tolist())
+        meas.header.stamp = clock.clock
+        now = time.monotonic()
+        self._last_publish = now
+        self._published_at[self.k] = time.perf_counter()
+        self._pub_meas.publish(meas)
+        self._pub_state.publish(state)
+
+    def _advance(self, surfaces: np.ndarray, gust_ft_s: float) -> None:
+        v = np.empty(len(INPUTS))
+        v[:] = surfaces
+        v[_GUST] = gust_ft_s
+        self.x = self.Ad @ self.x + self.Bd @ v
+        self.v_held = v
+        self._published_at.pop(self.k - 1, None)
+        self.k += 1
+        duration = float(self.get_parameter("duration").value)
+        if duration > 0.0 and self.t_ns >= round(duration * 1e9):
+            self.finished = True
+        self._publish_sample()
+        if self.finished:
+            self._finish()
+
+    def _finish(self) -> None:
+        self.get_logger().info(f"duration reached at t = {self.t_ns * 1e-9:.6f} s, "
+                               f"{self.k} steps")
+        for timer in (getattr(self, "_ticker", None), getattr(self, "_watchdog", None)):
+            if timer is not None:
+                timer.cancel()
+        self._publish_diagnostics()
+        if self._stop is not None and self.get_parameter("exit_at_end").value:
+            self._stop.set()
+
+    def _surface_vector(self, msg: JointState) -> np.ndarray | None:
+        u = self.v_held.copy()
+        u[_GUST] = 0.0
+        values = from_si(msg.name, msg.position)
+        for name, value in zip(msg.name, values, strict=True):
+            column = _SURFACE_COLUMNS.get(name)
+            if column is None or not math.isfinite(value):
+                self.get_logger().warning(f"rejected surfaces message: {name}={value}")
+                return None
+            u[column] = value
+        return u
+
+    def _on_surfaces(self, msg: JointState) -> None:
+        stamp = stamp_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
+        k_reply = stamp // self.dt_ns if stamp % self.dt_ns == 0 else -1
+        sent = self._published_at.get(k_reply)
+        if sent is not None:
+            self.latencies.append(time.perf_counter() - sent)
+        if self.finished:
+            return
+        if self.mode == "realtime":
+            if k_reply != self.k:
+                self.late += 1
+                return
+            self._surfaces = self._surface_vector(msg)
+            return
+        if stamp != self.t_ns or not self.started:
+            return
+        self._surfaces = self._surface_vector(msg)
+        self._try_advance()
+
+    def _on_gust(self, msg: Vector3Stamped) -> None:
+        stamp = stamp_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
+        if self.mode == "realtime":
+            self._gust = gust_from_si(msg.vector.z)
+            return
+        if stamp == self.t_ns and not self.finished:
+            self._gust = gust_from_si(msg.vector.z)
+            self._try_advance()
+
+    def _try_advance(self) -> None:
+        if self._surfaces is None:
+            return
+        if self._gust is None:
+            if self.count_publishers("/fsw/gust") > 0:
+                return
+            self._gust = 0.0
+        surfaces, gust = self._surfaces, self._gust
+        self._surfaces, self._gust = None, None
+        self._advance(surfaces, gust)
+
+    def _on_tick(self) -> None:
+        if self.finished:
+            return
+        if self._surfaces is None:
+            self.missed += 1
+            surfaces = self.v_held.copy()
+        else:
+            surfaces = self._surfaces
+        gust = self._gust if self._gust is not None else 0.0
+        self._surfaces = None
+        self._advance(surfaces, gust)
+
+    # -- lockstep watchdog and diagnostics --------------------------------------------------
+    def _peers_ready(self) -> bool:
+        ready = (self.count_subscribers("/fsw/measurements") > 0
+                 and self.count_publishers("/fsw/surfaces") > 0)
+        if self.get_parameter("expect_gust").value:
+            ready = ready and self.count_publishers("/fsw/gust") > 0
+        return ready
+
+    def _on_watchdog(self) -> None:
+        if self.finished:
+            return
+        now = time.monotonic()
+        if not self.started:
+            if self._peers_ready():
+                self.started = True
+                self._publish_sample()
+                return
+            waited, what = now - self._created, "peers (a SAS on /fsw/surfaces)"
+        else:
+            waited = now - self._last_publish
+            what = "surfaces" if self._surfaces is None else "gust"
+        if waited < float(self.get_parameter("lockstep_timeout").value):
+            return
+        self.timeouts += 1
+        self._timeout_reason = (f"lockstep timeout: no {what} for t = {self.t_ns * 1e-9:.6f} s "
+                                f"(step {self.k}) after {waited:.3f} s")
+        self.get_logger().error(self._timeout_reason)
+        self._publish_diagnostics()
+        if self.started:
+            self._publish_sample()
+        else:
+            self._created = now
+
+    def diagnostics_values(self) -> dict[str, object]:
+        lat = list(self.latencies)
+        return {
+            "mode": self.mode, "step": self.k, "sim_time_s": f"{self.t_ns * 1e-9:.9f}",
+            "velocity_ft_s": self.velocity_ft_s, "flexible": self.flexible,
+            "lockstep_timeouts": self.timeouts, "missed_samples": self.missed,
+            "late_samples": self.late, "latency_median_s": f"{_percentile(lat, 50):.6g}",
+            "latency_p99_s": f"{_percentile(lat, 99):.6g}", "latency_count": len(lat),
+            "finished": self.finished,
+        }
+
+    def _publish_diagnostics(self) -> None:
+        if self.timeouts:
+            level, message = ERROR, self._timeout_reason
+        elif self.missed:
+            level, message = WARN, f"{self.missed} missed samples"
+        else:
+            level, message = OK, "finished" if self.finished else "running"
+        self._pub_diag.publish(diagnostic_array(self, [
+            status(self, level, message, self.diagnostics_values())]))
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of ``ros2 run fsw_plant plant_node``."""
+    from fsw_plant.ros_runtime import run
+    return run([lambda ctx, stop: PlantNode(ctx, stop)], args=args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,122 @@
+"""Process plumbing shared by the nodes: executors, clean shutdown on SIGINT/SIGTERM, helpers.
+
+Nodes never spin themselves. ``run`` spins a set of nodes in one executor on a worker thread
+while the main thread waits for SIGINT/SIGTERM (or a node's request to stop), then stops the
+executor, joins the thread and only then destroys the nodes (rclpy#1644). rclpy's own signal
+handlers are not installed (``SignalHandlerOptions.NO``): they have been seen to leave an
+EventsExecutor spinning on SIGTERM.
+"""
+
+from __future__ import annotations
+
+import signal
+import threading
+from collections.abc import Callable, Sequence
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.context import Context
+from rclpy.executors import Executor, SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+
+#: QoS of the lockstep data topics: reliable, keep last 10 (one sample is in flight at a time).
+DATA_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                      history=HistoryPolicy.KEEP_LAST)
+
+EXECUTORS = ("events", "single")
+
+
+def make_executor(kind: str, context: Context) -> Executor:
+    """'events' -> rclpy.experimental.EventsExecutor; 'single' -> SingleThreadedExecutor."""
+    if kind == "events":
+        return EventsExecutor(context=context)
+    if kind == "single":
+        return SingleThreadedExecutor(context=context)
+    raise ValueError(f"executor must be one of {EXECUTORS}, got {kind!r}")
+
+
+class StopFlag:
+    """A stop request shared by the nodes of one process (set by signals or by a node)."""
+
+    def __init__(self) -> None:
+        self._event = threading.Event()
+
+    def set(self) -> None:
+        self._event.set()
+
+    def is_set(self) -> bool:
+        return self._event.is_set()
+
+    def wait(self, timeout: float) -> bool:
+        return self._event.wait(timeout)
+
+
+def spin_until(executor: Executor, stop: StopFlag, timeout: float | None = None) -> bool:
+    """Spin ``executor`` on a worker thread until ``stop`` is set (or ``timeout`` s passed).
+
+    Returns True if ``stop`` was set. The executor is shut down and its thread joined before
+    returning, so entities may be destroyed afterwards.
+    """
+    worker = threading.Thread(target=executor.spin, name="fsw-spin", daemon=True)
+    worker.start()
+    stopped = stop.wait(timeout) if timeout is not None else _wait_forever(stop)
+    executor.shutdown(timeout_sec=2.0)
+    worker.join(timeout=5.0)
+    return stopped
+
+
+def _wait_forever(stop: StopFlag) -> bool:
+    while not stop.wait(0.2):
+        pass
+    return True
+
+
+def run(factories: Sequence[Callable[[Context, StopFlag], Node]], executor_kind: str = "events",
+        args: list[str] | None = None) -> int:
+    """Create the nodes with ``factories`` in a fresh context and spin them until a signal.
+
+    Returns the process exit code (0 on SIGINT/SIGTERM or when a node sets the stop flag).
+    """
+    context = Context()
+    rclpy.init(args=args, context=context, signal_handler_options=SignalHandlerOptions.NO)
+    stop = StopFlag()
+    previous = {s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT,
+                                                                   signal.SIGTERM)}
+    nodes: list[Node] = []
+    try:
+        nodes = [make(context, stop) for make in factories]
+        executor = make_executor(executor_kind, context)
+        for node in nodes:
+            executor.add_node(node)
+        spin_until(executor, stop)
+    finally:
+        for node in nodes:
+            node.destroy_node()
+        if context.ok():
+            rclpy.shutdown(context=context)
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    return 0
+
+
+def status(node: Node, level: bytes, message: str, values: dict[str, object]) -> DiagnosticStatus:
+    """One DiagnosticStatus named after ``node`` with key/value pairs."""
+    return DiagnosticStatus(
+        level=level, name=node.get_fully_qualified_name(), message=message,
+        hardware_id=node.get_name(),
+        values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])
+
+
+def diagnostic_array(node: Node, statuses: list[DiagnosticStatus]) -> DiagnosticArray:
+    """A DiagnosticArray stamped with the node's clock."""
+    msg = DiagnosticArray(status=statuses)
+    msg.header.stamp = node.get_clock().now().to_msg()
+    return msg
+
+
+OK = DiagnosticStatus.OK
+WARN = DiagnosticStatus.WARN
+ERROR = DiagnosticStatus.ERROR
