@@ -47,6 +47,7 @@ from rcl_interfaces.msg import (
     SetParametersResult,
 )
 from rclpy.context import Context
+from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
@@ -112,8 +113,10 @@ class PlantNode(Node):
         self.dt_ns = round(float(p("dt").value) * 1e9)
         self.dt = self.dt_ns * 1e-9
         self._relinearize(float(p("velocity_ft_s").value))
-        x0 = p("initial_state").value
-        x0 = np.zeros(len(self.states)) if x0 is None or len(x0) == 0 else np.array(x0, float)
+        try:
+            x0 = np.array(p("initial_state").value, dtype=float)
+        except ParameterUninitializedException:
+            x0 = np.zeros(len(self.states))
         if x0.shape != (len(self.states),) or not np.all(np.isfinite(x0)):
             raise ValueError(f"initial_state needs {len(self.states)} finite values "
                              f"({', '.join(self.states)})")

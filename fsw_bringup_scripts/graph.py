@@ -1,0 +1,182 @@
+"""Building and running the node graph in one process, and recording it with a probe node.
+
+``GraphConfig`` says what to start; ``make_factories`` turns it into node factories for
+fsw_plant.ros_runtime.run or for a caller-driven executor; ``run_lockstep`` spins a graph in
+this process until the plant's ``duration`` is reached and returns what the probe recorded.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import rclpy
+from rclpy.context import Context
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+
+from fsw_bringup_scripts.injector import Injection, InjectorNode
+from fsw_plant.plant_node import PlantNode
+from fsw_plant.ros_runtime import DATA_QOS, StopFlag, make_executor
+from fsw_plant.ros_units import from_si, stamp_ns
+from fsw_sas.gain_sets import GainSet
+from fsw_sas.sas_node import SasNode
+
+NODES = ("plant", "sas", "injector", "scheduler")
+
+
+@dataclass
+class GraphConfig:
+    """What to run: plant settings (paper's units), the SAS gains, an optional injector."""
+
+    velocity_ft_s: float = 1000.0
+    flexible: bool = True
+    dt: float = 0.001
+    duration: float = 3.0
+    mode: str = "lockstep"
+    initial_state: list[float] = field(default_factory=list)
+    gains: GainSet | None = None
+    injection: Injection | None = None
+    lockstep_timeout: float = 1.0
+    executor: str = "events"
+    scheduler_parameters: dict[str, object] = field(default_factory=dict)
+
+    def plant_parameters(self) -> list[Parameter]:
+        values: dict[str, object] = {
+            "velocity_ft_s": float(self.velocity_ft_s), "flexible": self.flexible,
+            "dt": float(self.dt), "duration": float(self.duration), "mode": self.mode,
+            "lockstep_timeout": float(self.lockstep_timeout),
+            "expect_gust": self.injection is not None}
+        if self.initial_state:
+            values["initial_state"] = [float(v) for v in self.initial_state]
+        return [Parameter(k, value=v) for k, v in values.items()]
+
+    def sas_parameters(self) -> list[Parameter]:
+        if self.gains is None:
+            return []
+        return [Parameter(k, value=v) for k, v in self.gains.parameters().items()]
+
+
+NodeFactory = Callable[[Context, StopFlag], Node]
+
+
+def make_factories(config: GraphConfig, nodes: tuple[str, ...]) -> list[NodeFactory]:
+    """Factories for the named nodes (any subset of NODES) configured by ``config``."""
+    unknown = set(nodes) - set(NODES)
+    if unknown:
+        raise ValueError(f"unknown nodes {sorted(unknown)}; choose from {NODES}")
+    factories: list[NodeFactory] = []
+    if "plant" in nodes:
+        factories.append(lambda ctx, stop: PlantNode(
+            ctx, stop, parameter_overrides=config.plant_parameters()))
+    if "sas" in nodes:
+        factories.append(lambda ctx, stop: SasNode(
+            ctx, stop, parameter_overrides=config.sas_parameters()))
+    if "injector" in nodes:
+        injection = config.injection
+        if injection is None:
+            raise ValueError("the injector node needs config.injection")
+        factories.append(lambda ctx, stop: InjectorNode(ctx, injection, config.dt))
+    if "scheduler" in nodes:
+        from fsw_sas.scheduler_node import GainSchedulerNode
+        factories.append(lambda ctx, stop: GainSchedulerNode(ctx, stop, parameter_overrides=[
+            Parameter(k, value=v) for k, v in config.scheduler_parameters.items()]))
+    return factories
+
+
+class Probe(Node):
+    """Records /fsw/state and /fsw/surfaces by sample stamp (values in the paper's units)."""
+
+    def __init__(self, context: Context, name: str = "fsw_probe") -> None:
+        super().__init__(name, context=context)
+        self.states: dict[int, np.ndarray] = {}
+        self.surfaces: dict[int, np.ndarray] = {}
+        self.state_names: tuple[str, ...] = ()
+        self.surface_names: tuple[str, ...] = ()
+        self.create_subscription(JointState, "/fsw/state", self._on_state, DATA_QOS)
+        self.create_subscription(JointState, "/fsw/surfaces", self._on_surfaces, DATA_QOS)
+
+    def _on_state(self, msg: JointState) -> None:
+        self.state_names = tuple(msg.name)
+        self.states[stamp_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)] = from_si(
+            msg.name, msg.position)
+
+    def _on_surfaces(self, msg: JointState) -> None:
+        self.surface_names = tuple(msg.name)
+        self.surfaces[stamp_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)] = from_si(
+            msg.name, msg.position)
+
+    def ready(self) -> bool:
+        return (self.count_publishers("/fsw/state") > 0
+                and self.count_publishers("/fsw/surfaces") > 0)
+
+    def recording(self) -> Recording:
+        stamps = sorted(self.states)
+        u_stamps = sorted(self.surfaces)
+        return Recording(t=np.array(stamps) * 1e-9, x=np.array([self.states[s] for s in stamps]),
+                         t_u=np.array(u_stamps) * 1e-9,
+                         u=np.array([self.surfaces[s] for s in u_stamps]),
+                         states=self.state_names, surfaces=self.surface_names)
+
+
+@dataclass(frozen=True)
+class Recording:
+    """States x_k at t (s) and surface commands u_k at t_u (s), the paper's units."""
+
+    t: np.ndarray
+    x: np.ndarray
+    t_u: np.ndarray
+    u: np.ndarray
+    states: tuple[str, ...]
+    surfaces: tuple[str, ...]
+
+
+def run_lockstep(config: GraphConfig, nodes: tuple[str, ...] = ("plant", "sas"),
+                 context: Context | None = None, wall_timeout: float = 60.0,
+                 progress: Callable[[float], None] | None = None,
+                 until: Callable[[], bool] | None = None) -> tuple[Recording, dict[str, Node]]:
+    """Spin ``nodes`` (plus a Probe) in one executor until the plant finishes.
+
+    Without a plant in ``nodes``, ``until`` says when to stop (the plant runs elsewhere).
+    Returns the recording and the (destroyed) nodes by kind for inspection.
+    """
+    own_context = context is None
+    if own_context:
+        context = Context()
+        rclpy.init(context=context)
+    stop = StopFlag()
+    made: dict[str, Node] = {}
+    executor = make_executor(config.executor, context)
+    try:
+        probe = Probe(context)
+        made["probe"] = probe
+        for kind, factory in zip([n for n in NODES if n in nodes],
+                                 make_factories(config, nodes), strict=True):
+            made[kind] = factory(context, stop)
+        for node in made.values():
+            executor.add_node(node)
+        plant = made.get("plant")
+        done = until or (lambda: plant is not None and plant.finished)
+        deadline = time.monotonic() + wall_timeout
+        last_report = 0.0
+        while not done() and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+            if progress is not None and plant is not None and time.monotonic() - last_report > 0.2:
+                last_report = time.monotonic()
+                progress(plant.t_ns * 1e-9)
+        # Let the last surfaces reach the probe.
+        settle = time.monotonic() + 0.2
+        while time.monotonic() < settle:
+            executor.spin_once(timeout_sec=0.02)
+        if not done():
+            raise TimeoutError(f"graph did not finish within {wall_timeout} s of wall time")
+        return probe.recording(), made
+    finally:
+        executor.shutdown(timeout_sec=2.0)
+        for node in made.values():
+            node.destroy_node()
+        if own_context and context.ok():
+            rclpy.shutdown(context=context)
