@@ -63,8 +63,13 @@ class GraphConfig:
 NodeFactory = Callable[[Context, StopFlag], Node]
 
 
-def make_factories(config: GraphConfig, nodes: tuple[str, ...]) -> list[NodeFactory]:
-    """Factories for the named nodes (any subset of NODES) configured by ``config``."""
+def make_factories(config: GraphConfig, nodes: tuple[str, ...],
+                   local: dict[str, Node] | None = None) -> list[NodeFactory]:
+    """Factories for the named nodes (any subset of NODES) configured by ``config``.
+
+    ``local`` (node name -> node) is handed to the scheduler: the nodes of this process, which
+    the caller fills as it creates them.
+    """
     unknown = set(nodes) - set(NODES)
     if unknown:
         raise ValueError(f"unknown nodes {sorted(unknown)}; choose from {NODES}")
@@ -82,8 +87,9 @@ def make_factories(config: GraphConfig, nodes: tuple[str, ...]) -> list[NodeFact
         factories.append(lambda ctx, stop: InjectorNode(ctx, injection, config.dt))
     if "scheduler" in nodes:
         from fsw_sas.scheduler_node import GainSchedulerNode
-        factories.append(lambda ctx, stop: GainSchedulerNode(ctx, stop, parameter_overrides=[
-            Parameter(k, value=v) for k, v in config.scheduler_parameters.items()]))
+        factories.append(lambda ctx, stop: GainSchedulerNode(
+            ctx, stop, local_nodes=local, parameter_overrides=[
+                Parameter(k, value=v) for k, v in config.scheduler_parameters.items()]))
     return factories
 
 
@@ -153,9 +159,11 @@ def run_lockstep(config: GraphConfig, nodes: tuple[str, ...] = ("plant", "sas"),
     try:
         probe = Probe(context)
         made["probe"] = probe
+        local: dict[str, Node] = {}
         for kind, factory in zip([n for n in NODES if n in nodes],
-                                 make_factories(config, nodes), strict=True):
+                                 make_factories(config, nodes, local), strict=True):
             made[kind] = factory(context, stop)
+            local[made[kind].get_name()] = made[kind]
         for node in made.values():
             executor.add_node(node)
         plant = made.get("plant")

@@ -9,12 +9,12 @@ import pytest
 
 pytest.importorskip("rclpy")
 
-from fsw_bringup_scripts.graph import GraphConfig, run_lockstep  # noqa: E402
-from fsw_bringup_scripts.injector import pulse  # noqa: E402
-from fsw_plant.plant_node import PlantNode  # noqa: E402
-from fsw_plant.ros_runtime import make_executor  # noqa: E402
-from fsw_sas.gain_sets import design_gain_set  # noqa: E402
-from fsw_sas.offline import continuous_impulse, continuous_initial, sampled_loop  # noqa: E402
+from fsw_bringup_scripts.graph import GraphConfig, run_lockstep
+from fsw_bringup_scripts.injector import pulse
+from fsw_plant.plant_node import PlantNode
+from fsw_plant.ros_runtime import make_executor
+from fsw_sas.gain_sets import design_gain_set
+from fsw_sas.offline import continuous_impulse, continuous_initial, sampled_loop
 
 DT = 0.001
 DURATION = 1.5

@@ -1,0 +1,166 @@
+"""The gain-scheduler node ``fsw_gain_scheduler``: schedule -> SAS parameters on request.
+
+At start-up it synthesizes a schedule over ``grid_ft_s`` (rigid design through the four
+measurements, or with ``flexible_design`` the integrated flexible design through six), or loads
+``schedule_file``; ``save_file`` writes the schedule it holds. ``/fsw_gain_scheduler/reload``
+(std_srvs/Trigger) interpolates the gains at ``velocity_ft_s`` (ft/s) or, with ``follow``, at
+the plant's ``velocity_ft_s`` parameter, and pushes them into ``sas_node`` with
+SetParametersAtomically (validated there). The reply names the gain set, velocity and design;
+success is false with the reason when the velocity is off the schedule, the synthesis failed,
+or the SAS rejected the gains.
+
+Blocking on another node's service from inside a service callback deadlocks when both nodes
+share this process's executor, so for nodes given in ``local_nodes`` (same process) the same
+atomic parameter call is made on the node object; other nodes are reached through their
+rcl_interfaces services from a private helper node spun on its own executor.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.srv import GetParameters, SetParametersAtomically
+from rclpy.context import Context
+from rclpy.node import Node
+from rclpy.parameter import Parameter, parameter_value_to_python
+from std_srvs.srv import Trigger
+
+from fsw_plant.ros_runtime import StopFlag, make_executor
+from fsw_sas.gain_sets import (
+    load_schedule,
+    scheduled_gain_set,
+    synthesize_flexible_schedule,
+)
+from fsw_sas.schedule import GainSchedule, synthesize_schedule
+from fsw_sas.synthesis import SynthesisError
+
+SERVICE_TIMEOUT_S = 5.0
+
+
+class GainSchedulerNode(Node):
+    """Holds a GainSchedule and pushes its gains into the SAS on /fsw_gain_scheduler/reload."""
+
+    def __init__(self, context: Context | None = None, stop: StopFlag | None = None,
+                 name: str = "fsw_gain_scheduler", local_nodes: dict[str, Node] | None = None,
+                 **kwargs) -> None:
+        super().__init__(name, context=context, **kwargs)
+        self._local = local_nodes or {}
+        d = ParameterDescriptor
+        self.declare_parameter("velocity_ft_s", 1000.0, d(description="schedule velocity, ft/s"))
+        self.declare_parameter("follow", False, d(
+            description="use the plant's velocity_ft_s parameter instead of velocity_ft_s"))
+        self.declare_parameter("grid_ft_s", [600.0 + 100.0 * i for i in range(15)], d(
+            description="velocity grid of the synthesized schedule, ft/s", read_only=True))
+        self.declare_parameter("flexible_design", False, d(
+            description="design on the flexible model, flown through six outputs",
+            read_only=True))
+        for key, value, text in (("rho", 25.0, "control weight rho"),
+                                 ("gamma", 0.0, "flaperon weight gamma"),
+                                 ("beta", 1.0, "canard weight beta"),
+                                 ("tau_n", 0.2, "stick Gauss-Markov time constant, s")):
+            self.declare_parameter(key, value, d(description=text, read_only=True))
+        self.declare_parameter("schedule_file", "", d(
+            description="JSON schedule to load instead of synthesizing", read_only=True))
+        self.declare_parameter("save_file", "", d(
+            description="write the schedule held to this JSON file at start-up",
+            read_only=True))
+        self.declare_parameter("sas_node", "fsw_sas", d(description="SAS node name"))
+        self.declare_parameter("plant_node", "fsw_plant", d(description="plant node name"))
+        self.schedule: GainSchedule | None = None
+        self.schedule_error = ""
+        self.source = ""
+        try:
+            self.schedule = self._make_schedule()
+        except (SynthesisError, ValueError, OSError, KeyError) as err:
+            self.schedule_error = f"no schedule: {err}"
+            self.get_logger().error(self.schedule_error)
+        save = self.get_parameter("save_file").value
+        if save and self.schedule is not None:
+            self.schedule.save(save)
+        self._helper = Node(f"{name}_client", context=self.context)
+        self._helper_executor = make_executor("single", self.context)
+        self._helper_executor.add_node(self._helper)
+        self.create_service(Trigger, f"/{name}/reload", self._on_reload)
+
+    def _make_schedule(self) -> GainSchedule:
+        p = self.get_parameter
+        path = p("schedule_file").value
+        if path:
+            self.source = f"schedule {path}"
+            return load_schedule(path)
+        grid = np.asarray(p("grid_ft_s").value, dtype=float)
+        weights = {k: float(p(k).value) for k in ("rho", "gamma", "beta", "tau_n")}
+        if p("flexible_design").value:
+            self.source = "flexible schedule"
+            return synthesize_flexible_schedule(grid, **weights)
+        self.source = "rigid schedule"
+        return synthesize_schedule(grid, **weights)
+
+    def _call(self, srv_type, node_name: str, suffix: str, request):
+        client = self._helper.create_client(srv_type, f"/{node_name}/{suffix}")
+        try:
+            if not client.wait_for_service(timeout_sec=SERVICE_TIMEOUT_S):
+                raise TimeoutError(f"/{node_name}/{suffix} is not available")
+            future = client.call_async(request)
+            self._helper_executor.spin_until_future_complete(future, SERVICE_TIMEOUT_S)
+            if not future.done():
+                raise TimeoutError(f"/{node_name}/{suffix} did not answer")
+            return future.result()
+        finally:
+            self._helper.destroy_client(client)
+
+    def _velocity(self) -> float:
+        if not self.get_parameter("follow").value:
+            return float(self.get_parameter("velocity_ft_s").value)
+        plant = self.get_parameter("plant_node").value
+        if plant in self._local:
+            return float(self._local[plant].get_parameter("velocity_ft_s").value)
+        reply = self._call(GetParameters, plant, "get_parameters",
+                           GetParameters.Request(names=["velocity_ft_s"]))
+        return float(parameter_value_to_python(reply.values[0]))
+
+    def _push(self, values: dict[str, object]) -> tuple[bool, str]:
+        params = [Parameter(k, value=v) for k, v in values.items()]
+        sas = self.get_parameter("sas_node").value
+        if sas in self._local:
+            result = self._local[sas].set_parameters_atomically(params)
+        else:
+            reply = self._call(SetParametersAtomically, sas, "set_parameters_atomically",
+                               SetParametersAtomically.Request(
+                                   parameters=[p.to_parameter_msg() for p in params]))
+            result = reply.result
+        return result.successful, result.reason
+
+    def _on_reload(self, _request: Trigger.Request, response: Trigger.Response):
+        try:
+            if self.schedule is None:
+                raise ValueError(self.schedule_error)
+            velocity = self._velocity()
+            gains = scheduled_gain_set(self.schedule, velocity, self.source)
+            ok, reason = self._push(gains.parameters())
+        except (ValueError, SynthesisError, TimeoutError, np.linalg.LinAlgError) as err:
+            response.success, response.message = False, str(err)
+        else:
+            response.success = ok
+            response.message = (gains.description if ok
+                                else f"SAS rejected {gains.description}: {reason}")
+        if response.success:
+            self.get_logger().info(f"reload: {response.message}")
+        else:
+            self.get_logger().error(f"reload failed: {response.message}")
+        return response
+
+    def destroy_node(self) -> None:
+        self._helper_executor.shutdown(timeout_sec=1.0)
+        self._helper.destroy_node()
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of ``ros2 run fsw_sas gain_scheduler``."""
+    from fsw_plant.ros_runtime import run
+    return run([lambda ctx, stop: GainSchedulerNode(ctx, stop)], args=args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
