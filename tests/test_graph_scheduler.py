@@ -3,6 +3,7 @@ offline loop with the new gains; bad requests fail with a reason."""
 
 from __future__ import annotations
 
+import threading
 import time
 
 import numpy as np
@@ -16,7 +17,7 @@ from std_srvs.srv import Trigger
 
 from fsw_bringup_scripts.graph import Probe
 from fsw_plant.plant_node import PlantNode
-from fsw_plant.ros_runtime import make_executor
+from fsw_plant.ros_runtime import StopFlag, make_executor, spin_until
 from fsw_sas.gain_sets import scheduled_gain_set
 from fsw_sas.offline import sampled_loop
 from fsw_sas.sas_node import SasNode
@@ -51,8 +52,16 @@ def test_reload_then_loop_matches_offline(ros_context, local):
                              Parameter("velocity_ft_s", value=1400.0)])
     client_node = Node("test_client", context=ros_context)
     nodes: list[Node] = [sas, scheduler, client_node]
-    for node in nodes:
+    for node in nodes[1:]:
         executor.add_node(node)
+    # Through the service, the SAS must spin elsewhere (here: its own executor and thread).
+    sas_executor = make_executor("single", ros_context) if not local else executor
+    sas_executor.add_node(sas)
+    stop = StopFlag()
+    worker = None
+    if not local:
+        worker = threading.Thread(target=spin_until, args=(sas_executor, stop), daemon=True)
+        worker.start()
     try:
         before = np.array(sas.get_parameter("gains.G_y").value)
         reply = _reload(executor, client_node)
@@ -76,8 +85,11 @@ def test_reload_then_loop_matches_offline(ros_context, local):
         nodes += [plant, probe]
         executor.add_node(plant)
         _spin_until(executor, lambda: plant.finished, 30.0)
-        _spin_until(executor, lambda: len(probe.surfaces) >= 500, 2.0)
+        _spin_until(executor, lambda: len(probe.states) > 500 and len(probe.surfaces) >= 500, 2.0)
     finally:
+        stop.set()
+        if worker is not None:
+            worker.join(timeout=5.0)
         executor.shutdown(timeout_sec=2.0)
         for node in nodes:
             node.destroy_node()
