@@ -298,23 +298,27 @@ class PlantNode(Node):
         self._advance(surfaces, gust)
 
     # -- lockstep watchdog and diagnostics --------------------------------------------------
-    def _peers_ready(self) -> bool:
-        ready = (self.count_subscribers("/fsw/measurements") > 0
-                 and self.count_publishers("/fsw/surfaces") > 0)
-        if self.get_parameter("expect_gust").value:
-            ready = ready and self.count_publishers("/fsw/gust") > 0
-        return ready
+    def _missing_peers(self) -> list[str]:
+        missing = []
+        if self.count_subscribers("/fsw/measurements") == 0:
+            missing.append("a /fsw/measurements subscriber")
+        if self.count_publishers("/fsw/surfaces") == 0:
+            missing.append("a /fsw/surfaces publisher")
+        if self.get_parameter("expect_gust").value and self.count_publishers("/fsw/gust") == 0:
+            missing.append("a /fsw/gust publisher (expect_gust)")
+        return missing
 
     def _on_watchdog(self) -> None:
         if self.finished:
             return
         now = time.monotonic()
         if not self.started:
-            if self._peers_ready():
+            missing = self._missing_peers()
+            if not missing:
                 self.started = True
                 self._publish_sample()
                 return
-            waited, what = now - self._created, "peers (a SAS on /fsw/surfaces)"
+            waited, what = now - self._created, " and ".join(missing)
         else:
             waited = now - self._last_publish
             what = "surfaces" if self._surfaces is None else "gust"

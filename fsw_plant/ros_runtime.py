@@ -1,8 +1,8 @@
 """Process plumbing shared by the nodes: executors, clean shutdown on SIGINT/SIGTERM, helpers.
 
-Nodes never spin themselves. ``run`` spins a set of nodes in one executor on a worker thread
-while the main thread waits for SIGINT/SIGTERM (or a node's request to stop), then stops the
-executor, joins the thread and only then destroys the nodes (rclpy#1644). rclpy's own signal
+Nodes never spin themselves. ``run`` spins a set of nodes in one executor in the main thread
+until SIGINT/SIGTERM (or a node's request to stop), then stops the executor and only then
+destroys the nodes (rclpy#1644). rclpy's own signal
 handlers are not installed (``SignalHandlerOptions.NO``): they have been seen to leave an
 EventsExecutor spinning on SIGTERM.
 """
@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import signal
 import threading
+import time
 from collections.abc import Callable, Sequence
 
 import rclpy
@@ -55,23 +56,18 @@ class StopFlag:
 
 
 def spin_until(executor: Executor, stop: StopFlag, timeout: float | None = None) -> bool:
-    """Spin ``executor`` on a worker thread until ``stop`` is set (or ``timeout`` s passed).
+    """Spin ``executor`` in the calling thread until ``stop`` is set (or ``timeout`` s passed).
 
-    Returns True if ``stop`` was set. The executor is shut down and its thread joined before
-    returning, so entities may be destroyed afterwards.
+    ``spin_once`` with a short timeout, so that Python signal handlers (which run only between
+    bytecodes of the main thread) get their turn: an EventsExecutor spinning in ``spin()``
+    keeps the interpreter away and the process then ignores SIGTERM. Returns True if ``stop``
+    was set; the executor is shut down before returning, so entities may then be destroyed.
     """
-    worker = threading.Thread(target=executor.spin, name="fsw-spin", daemon=True)
-    worker.start()
-    stopped = stop.wait(timeout) if timeout is not None else _wait_forever(stop)
+    deadline = None if timeout is None else time.monotonic() + timeout
+    while not stop.is_set() and (deadline is None or time.monotonic() < deadline):
+        executor.spin_once(timeout_sec=0.1)
     executor.shutdown(timeout_sec=2.0)
-    worker.join(timeout=5.0)
-    return stopped
-
-
-def _wait_forever(stop: StopFlag) -> bool:
-    while not stop.wait(0.2):
-        pass
-    return True
+    return stop.is_set()
 
 
 def run(factories: Sequence[Callable[[Context, StopFlag], Node]], executor_kind: str = "events",
