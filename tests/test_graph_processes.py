@@ -1,0 +1,86 @@
+"""One process per node (subprocesses over real DDS): same response as the offline loop, and
+every node process exits 0 on SIGINT and SIGTERM."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rclpy")
+
+from fsw_bringup_scripts.graph import Probe
+from fsw_plant.ros_runtime import make_executor
+from fsw_sas.gain_sets import design_gain_set
+from fsw_sas.offline import sampled_loop
+
+DURATION = 1.0
+GRAPH = "plant,sas,injector"
+
+
+def _start(node: str, *extra: str) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "fsw_bringup_scripts.run", "--nodes", node, "--graph", GRAPH,
+         "--design", "flexible", "--gust-pulse", "8.73", "--duration", str(DURATION), *extra],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+@pytest.fixture
+def children():
+    procs: list[subprocess.Popen] = []
+    yield procs
+    for proc in procs:
+        if proc.poll() is None:
+            proc.kill()
+        proc.communicate(timeout=10)
+
+
+def _spin_until(executor, done, timeout: float) -> None:
+    deadline = time.monotonic() + timeout
+    while not done() and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
+    assert done(), "timed out"
+
+
+def test_per_process_graph_matches_offline(ros_context, children):
+    probe = Probe(ros_context)
+    executor = make_executor("single", ros_context)
+    executor.add_node(probe)
+    try:
+        children.append(_start("sas"))
+        children.append(_start("injector"))
+        _spin_until(executor, lambda: probe.count_publishers("/fsw/surfaces") > 0
+                    and probe.count_publishers("/fsw/gust") > 0, 30.0)
+        children.append(_start("plant"))
+        n = round(DURATION / 0.001)
+        _spin_until(executor, lambda: len(probe.states) > n and len(probe.surfaces) >= n, 60.0)
+        assert children[-1].wait(timeout=10) == 0
+    finally:
+        executor.shutdown(timeout_sec=2.0)
+        probe.destroy_node()
+    rec = probe.recording()
+    gust = np.zeros(n)
+    gust[0] = 8.73
+    gains = design_gain_set(1000.0, flexible=True)
+    ref = sampled_loop(1000.0, True, gains, 0.001, n, gust_ft_s=gust)
+    assert np.max(np.abs(rec.x - ref.x)) / np.max(np.abs(ref.x)) < 1e-9
+    for proc in children[:2]:
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=10) == 0
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+@pytest.mark.parametrize("executor", ["events", "single"])
+def test_node_processes_exit_cleanly(children, signum, executor):
+    for node in ("plant", "sas", "scheduler"):
+        children.append(_start(node, "--executor", executor))
+    time.sleep(4.0)
+    for proc in children:
+        assert proc.poll() is None, proc.communicate()[0]
+        proc.send_signal(signum)
+    for proc in children:
+        assert proc.wait(timeout=10) == 0
