@@ -125,6 +125,7 @@ class PlantNode(Node):
         self.k = 0
         self.finished = False
         self.started = False
+        self.started_at = time.monotonic()
         self.timeouts = 0
         self.missed = 0
         self.late = 0
@@ -149,6 +150,7 @@ class PlantNode(Node):
         else:
             self._ticker = self.create_timer(self.dt, self._on_tick)
             self.started = True
+            self.started_at = time.monotonic()
             self._publish_sample()
 
     # -- model ------------------------------------------------------------------------------
@@ -225,8 +227,11 @@ class PlantNode(Node):
             self._finish()
 
     def _finish(self) -> None:
+        self.finished_at = time.monotonic()
+        wall = self.finished_at - self.started_at
         self.get_logger().info(f"duration reached at t = {self.t_ns * 1e-9:.6f} s, "
-                               f"{self.k} steps")
+                               f"{self.k} steps in {wall:.3f} s wall "
+                               f"({self.k / wall:.0f} steps/s)")
         for timer in (getattr(self, "_ticker", None), getattr(self, "_watchdog", None)):
             if timer is not None:
                 timer.cancel()
@@ -316,6 +321,7 @@ class PlantNode(Node):
             missing = self._missing_peers()
             if not missing:
                 self.started = True
+                self.started_at = time.monotonic()
                 self._publish_sample()
                 return
             waited, what = now - self._created, " and ".join(missing)
@@ -333,6 +339,13 @@ class PlantNode(Node):
             self._publish_sample()
         else:
             self._created = now
+
+    @property
+    def steps_per_second(self) -> float:
+        """Steps per wall-clock second from step 0 to the end (NaN before the end)."""
+        if not self.finished:
+            return math.nan
+        return self.k / (self.finished_at - self.started_at)
 
     def diagnostics_values(self) -> dict[str, object]:
         lat = list(self.latencies)
