@@ -28,7 +28,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 from fsw_bringup_scripts.graph import GraphConfig, make_factories
 from fsw_bringup_scripts.injector import calm
-from fsw_plant.ros_runtime import DATA_QOS, StopFlag, make_executor
+from fsw_plant.ros_runtime import DATA_QOS, StopFlag, make_executor, spin_until
 from fsw_sas.gain_sets import design_gain_set
 
 HOPS = ("/bench/state", "/bench/command", "/bench/surfaces")
@@ -144,12 +144,13 @@ def graph_one_process(steps: int, executor_kind: str, nodes=("plant", "sas", "in
     context = Context()
     rclpy.init(context=context)
     executor = make_executor(executor_kind, context)
-    made = [f(context, StopFlag()) for f in make_factories(config, nodes)]
+    stop = StopFlag()
+    made = [f(context, stop) for f in make_factories(config, nodes)]
     for node in made:
         executor.add_node(node)
     plant = made[0]
     try:
-        spin_nodes(made, executor, lambda: plant.finished, 600.0)
+        spin_until(executor, stop, 600.0, shutdown=False)
         return plant
     finally:
         executor.shutdown(timeout_sec=2.0)

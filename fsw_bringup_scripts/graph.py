@@ -20,7 +20,7 @@ from sensor_msgs.msg import JointState
 
 from fsw_bringup_scripts.injector import Injection, InjectorNode
 from fsw_plant.plant_node import PlantNode
-from fsw_plant.ros_runtime import DATA_QOS, StopFlag, make_executor
+from fsw_plant.ros_runtime import DATA_QOS, StopFlag, make_executor, spin_until
 from fsw_plant.ros_units import from_si, stamp_ns
 from fsw_sas.gain_sets import GainSet
 from fsw_sas.sas_node import SasNode
@@ -168,19 +168,21 @@ def run_lockstep(config: GraphConfig, nodes: tuple[str, ...] = ("plant", "sas"),
             executor.add_node(node)
         plant = made.get("plant")
         done = until or (lambda: plant is not None and plant.finished)
-        deadline = time.monotonic() + wall_timeout
-        last_report = 0.0
-        while not done() and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
-            if progress is not None and plant is not None and time.monotonic() - last_report > 0.2:
-                last_report = time.monotonic()
+
+        def check() -> None:
+            if done():
+                stop.set()
+            if progress is not None and plant is not None:
                 progress(plant.t_ns * 1e-9)
-        # Let the last surfaces reach the probe.
+
+        check()
+        spin_until(executor, stop, wall_timeout, every=check, shutdown=False)
+        if not done():
+            raise TimeoutError(f"graph did not finish within {wall_timeout} s of wall time")
+        # Let the last samples reach the probe.
         settle = time.monotonic() + 0.2
         while time.monotonic() < settle:
             executor.spin_once(timeout_sec=0.02)
-        if not done():
-            raise TimeoutError(f"graph did not finish within {wall_timeout} s of wall time")
         return probe.recording(), made
     finally:
         executor.shutdown(timeout_sec=2.0)

@@ -43,6 +43,10 @@ class InjectorNode(Node):
         super().__init__(name, context=context, **kwargs)
         self.injection = injection
         self.dt_ns = round(dt * 1e9)
+        self._command_msg = TwistStamped()
+        self._command_msg.header.frame_id = "base_link_frd"
+        self._gust_msg = Vector3Stamped()
+        self._gust_msg.header.frame_id = "base_link"
         self._gust = self.create_publisher(Vector3Stamped, "/fsw/gust", DATA_QOS)
         self._command = self.create_publisher(TwistStamped, "/fsw/pitch_rate_command", DATA_QOS)
         self.create_subscription(JointState, "/fsw/state", self._on_state, DATA_QOS)
@@ -50,13 +54,10 @@ class InjectorNode(Node):
     def _on_state(self, msg: JointState) -> None:
         t_ns = stamp_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
         gust_ft_s, theta_c = self.injection(t_ns // self.dt_ns, t_ns * 1e-9)
-        command = TwistStamped()
+        command, gust = self._command_msg, self._gust_msg
         command.header.stamp = msg.header.stamp
-        command.header.frame_id = "base_link_frd"
         command.twist.angular.y = float(theta_c)
-        gust = Vector3Stamped()
         gust.header.stamp = msg.header.stamp
-        gust.header.frame_id = "base_link"
         gust.vector.z = gust_to_si(gust_ft_s)
         self._command.publish(command)
         self._gust.publish(gust)

@@ -15,7 +15,7 @@ previous step when t_k is sampled; the sample v_k received for t_k is held over 
 Lockstep protocol (``mode = lockstep``): the plant publishes clock, state and measurements of
 step k, then advances to k+1 only when surfaces stamped t_k have arrived and, if any
 ``/fsw/gust`` publisher exists at that moment, the gust stamped t_k. Messages with other stamps
-are ignored. Step 0 is published once a ``/fsw/measurements`` subscriber and a
+are ignored. Step 0 is published ``start_delay`` s after a ``/fsw/measurements`` subscriber and a
 ``/fsw/surfaces`` publisher (and, with ``expect_gust``, a ``/fsw/gust`` publisher) are
 discovered. If nothing arrives within ``lockstep_timeout`` s of wall time the plant logs it,
 publishes an ERROR on /diagnostics and republishes step k (a late peer can still answer).
@@ -27,7 +27,7 @@ reply arriving after that as late; measurement-to-surface latency is reported on
 Parameters: ``velocity_ft_s`` (ft/s, the paper's unit, settable at run time: re-linearizes and
 re-discretizes, the state is kept), ``flexible``, ``dt`` (s), ``mode``, ``duration`` (s of sim
 time, 0 = forever), ``initial_state`` (paper's units in state order, empty = trim),
-``lockstep_timeout`` (s wall), ``expect_gust``, ``exit_at_end``.
+``lockstep_timeout`` (s wall), ``expect_gust``, ``start_delay`` (s wall), ``exit_at_end``.
 """
 
 from __future__ import annotations
@@ -100,6 +100,9 @@ class PlantNode(Node):
         self.declare_parameter("expect_gust", False, ParameterDescriptor(
             description="lockstep: do not publish step 0 before a /fsw/gust publisher exists",
             read_only=True))
+        self.declare_parameter("start_delay", 0.2, _descriptor(
+            "lockstep: wall time between discovering the peers and publishing step 0, so "
+            "that every discovered endpoint is matched, s", 0.0, 60.0, True))
         self.declare_parameter("exit_at_end", True, ParameterDescriptor(
             description="ask the process to exit when duration is reached", read_only=True))
         self.add_on_set_parameters_callback(self._validate)
@@ -135,8 +138,12 @@ class PlantNode(Node):
         self._published_at: dict[int, float] = {}
         self._last_publish = time.monotonic()
         self._created = time.monotonic()
+        self._ready_since: float | None = None
         self._timeout_reason = ""
 
+        self._clock_msg = Clock()
+        self._state_msg = JointState(name=list(self.states))
+        self._meas_msg = JointState(name=list(self.outputs))
         self._pub_clock = self.create_publisher(Clock, "/clock", DATA_QOS)
         self._pub_state = self.create_publisher(JointState, "/fsw/state", DATA_QOS)
         self._pub_meas = self.create_publisher(JointState, "/fsw/measurements", DATA_QOS)
@@ -197,16 +204,16 @@ class PlantNode(Node):
 
     def _publish_sample(self) -> None:
         sec, nanosec = split_ns(self.t_ns)
-        clock = Clock()
-        clock.clock.sec, clock.clock.nanosec = sec, nanosec
-        self._pub_clock.publish(clock)
-        state = JointState(name=list(self.states), position=to_si(self.states, self.x).tolist())
-        state.header.stamp = clock.clock
-        meas = JointState(name=list(self.outputs),
-                          position=to_si(self.outputs, self.measurement()).tolist())
-        meas.header.stamp = clock.clock
-        now = time.monotonic()
-        self._last_publish = now
+        stamp = self._clock_msg.clock
+        stamp.sec, stamp.nanosec = sec, nanosec
+        if self._pub_clock.get_subscription_count() > 0:
+            self._pub_clock.publish(self._clock_msg)
+        state, meas = self._state_msg, self._meas_msg
+        state.header.stamp = stamp
+        state.position = to_si(self.states, self.x).tolist()
+        meas.header.stamp = stamp
+        meas.position = to_si(self.outputs, self.measurement()).tolist()
+        self._last_publish = time.monotonic()
         self._published_at[self.k] = time.perf_counter()
         self._pub_meas.publish(meas)
         self._pub_state.publish(state)
@@ -319,7 +326,12 @@ class PlantNode(Node):
         now = time.monotonic()
         if not self.started:
             missing = self._missing_peers()
-            if not missing:
+            if missing:
+                self._ready_since = None
+            elif self._ready_since is None:
+                self._ready_since = now
+            if not missing and now - self._ready_since >= float(
+                    self.get_parameter("start_delay").value):
                 self.started = True
                 self.started_at = time.monotonic()
                 self._publish_sample()

@@ -22,6 +22,7 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
 
 #: QoS of the lockstep data topics: reliable, keep last 10 (one sample is in flight at a time).
 DATA_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
@@ -40,13 +41,20 @@ def make_executor(kind: str, context: Context) -> Executor:
 
 
 class StopFlag:
-    """A stop request shared by the nodes of one process (set by signals or by a node)."""
+    """A stop request shared by the nodes of one process (set by signals or by a node).
+
+    It is also an rclpy Future, so executors can spin until it is set without returning to
+    Python after every callback.
+    """
 
     def __init__(self) -> None:
         self._event = threading.Event()
+        self.future: Future = Future()
 
     def set(self) -> None:
         self._event.set()
+        if not self.future.done():
+            self.future.set_result(True)
 
     def is_set(self) -> bool:
         return self._event.is_set()
@@ -55,18 +63,24 @@ class StopFlag:
         return self._event.wait(timeout)
 
 
-def spin_until(executor: Executor, stop: StopFlag, timeout: float | None = None) -> bool:
+def spin_until(executor: Executor, stop: StopFlag, timeout: float | None = None,
+               every: Callable[[], None] | None = None, shutdown: bool = True) -> bool:
     """Spin ``executor`` in the calling thread until ``stop`` is set (or ``timeout`` s passed).
 
-    ``spin_once`` with a short timeout, so that Python signal handlers (which run only between
-    bytecodes of the main thread) get their turn: an EventsExecutor spinning in ``spin()``
-    keeps the interpreter away and the process then ignores SIGTERM. Returns True if ``stop``
-    was set; the executor is shut down before returning, so entities may then be destroyed.
+    Spins in slices of 0.1 s (``spin_until_future_complete`` on the stop future), so that
+    Python signal handlers, which run only between bytecodes of the main thread, get their
+    turn: an EventsExecutor inside ``spin()`` keeps the interpreter away and the process then
+    ignores SIGTERM. ``every`` is called between slices. Returns True if ``stop`` was set.
+    With ``shutdown`` the executor is shut down before returning (entities may then be
+    destroyed).
     """
     deadline = None if timeout is None else time.monotonic() + timeout
     while not stop.is_set() and (deadline is None or time.monotonic() < deadline):
-        executor.spin_once(timeout_sec=0.1)
-    executor.shutdown(timeout_sec=2.0)
+        executor.spin_until_future_complete(stop.future, timeout_sec=0.1)
+        if every is not None:
+            every()
+    if shutdown:
+        executor.shutdown(timeout_sec=2.0)
     return stop.is_set()
 
 

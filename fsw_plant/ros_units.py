@@ -16,6 +16,7 @@ Sim-time stamps are integer nanoseconds, sample k at ``k * dt_ns``.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import lru_cache
 
 import numpy as np
 
@@ -26,14 +27,19 @@ M_PER_FT = 0.3048
 _TO_SI: dict[str, float] = {"gust": M_PER_FT, "airspeed": M_PER_FT}
 
 
+@lru_cache(maxsize=64)
+def _scales(names: tuple[str, ...]) -> np.ndarray:
+    return np.array([_TO_SI.get(n, 1.0) for n in names])
+
+
 def to_si(names: Sequence[str], values: np.ndarray) -> np.ndarray:
     """Values in the paper's units -> SI topic units, element-wise by signal name."""
-    return np.asarray(values, dtype=float) * np.array([_TO_SI.get(n, 1.0) for n in names])
+    return np.asarray(values, dtype=float) * _scales(tuple(names))
 
 
 def from_si(names: Sequence[str], values: Sequence[float]) -> np.ndarray:
     """SI topic values -> the paper's units, element-wise by signal name."""
-    return np.asarray(values, dtype=float) / np.array([_TO_SI.get(n, 1.0) for n in names])
+    return np.asarray(values, dtype=float) / _scales(tuple(names))
 
 
 def gust_from_si(w_m_s: float) -> float:
