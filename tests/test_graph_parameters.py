@@ -1,0 +1,50 @@
+"""Plant parameters: run-time velocity change re-discretizes and keeps the state; bad values
+are rejected with a reason; the scheduler's follow mode reads the plant's airspeed."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rclpy")
+
+from rclpy.parameter import Parameter
+
+from fsw_plant.discrete import discretize
+from fsw_plant.model import linearize
+from fsw_plant.plant_node import PlantNode
+from fsw_sas.sas_node import SasNode
+from fsw_sas.scheduler_node import GainSchedulerNode
+
+
+def test_velocity_change_rediscretizes_and_keeps_state(ros_context):
+    x0 = [0.0, 0.01, 0.0, 0.0, 0.0, 0.0]
+    plant = PlantNode(ros_context, parameter_overrides=[Parameter("initial_state", value=x0)])
+    try:
+        result = plant.set_parameters([Parameter("velocity_ft_s", value=1400.0)])[0]
+        assert result.successful
+        model = linearize(1400.0, flexible=True)
+        Ad, _ = discretize(model.A, model.B, 0.001)
+        np.testing.assert_array_equal(plant.Ad, Ad)
+        np.testing.assert_array_equal(plant.x, x0)
+        bad = plant.set_parameters([Parameter("velocity_ft_s", value=5000.0)])[0]
+        assert not bad.successful and "velocity_ft_s" in bad.reason
+        assert plant.velocity_ft_s == 1400.0
+    finally:
+        plant.destroy_node()
+
+
+def test_scheduler_follows_the_plant(ros_context):
+    plant = PlantNode(ros_context, parameter_overrides=[Parameter("velocity_ft_s", value=1250.0)])
+    sas = SasNode(ros_context)
+    scheduler = GainSchedulerNode(
+        ros_context, local_nodes={"fsw_sas": sas, "fsw_plant": plant},
+        parameter_overrides=[Parameter("follow", value=True)])
+    try:
+        from std_srvs.srv import Trigger
+        reply = scheduler._on_reload(Trigger.Request(), Trigger.Response())
+        assert reply.success and "1250 ft/s" in reply.message, reply.message
+        assert "1250 ft/s" in sas.get_parameter("gains.description").value
+    finally:
+        for node in (scheduler, sas, plant):
+            node.destroy_node()
