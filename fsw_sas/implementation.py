@@ -51,12 +51,31 @@ def _rows(plant: control.StateSpace, outputs: tuple[str, ...]) -> list[int]:
     return [plant.output_labels.index(y) for y in outputs]
 
 
+def output_gains(G_x: np.ndarray, G_thetac: np.ndarray, C: np.ndarray,
+                 D: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. (8) on arrays, stacked over leading dimensions: (G_y, G_thetac,y).
+
+    G_x (..., m, n), G_thetac (..., m), C (..., n, n) square, D (..., n, m). Returns
+    G_y (..., m, n) and G_thetac,y (..., m). Raises ImplementationError if a C is singular
+    (condition number above 1e12).
+    """
+    cond = np.linalg.cond(C)
+    if np.any(~(cond <= 1e12)):
+        raise ImplementationError(f"C is singular (condition number {np.max(cond):.3g})")
+    GC = np.swapaxes(np.linalg.solve(np.swapaxes(C, -1, -2), np.swapaxes(G_x, -1, -2)), -1, -2)
+    left = np.eye(G_x.shape[-2]) + GC @ D
+    G_y = np.linalg.solve(left, GC)
+    G_c = np.linalg.solve(left, G_thetac[..., None])[..., 0]
+    return G_y, G_c
+
+
 def output_feedback_law(design: Design, plant: control.StateSpace,
                         outputs: tuple[str, ...] = MEASUREMENTS) -> OutputFeedbackLaw:
     """Eq. (8): output gains from the state gains with C, D of ``plant`` (the design model).
 
-    C (outputs x states) must be square and invertible: this is the rigid design model with
-    y = (u0, n_z, theta, q). Raises ImplementationError otherwise.
+    C (outputs x states) must be square and invertible: the rigid design model with
+    y = (u0, n_z, theta, q), or the flexible one with all six outputs (u0, n_z, theta, q,
+    Z_T, Z_T_dot). Raises ImplementationError otherwise.
     """
     if tuple(plant.state_labels) != design.states:
         raise ImplementationError("plant states differ from the design's states")
@@ -65,15 +84,9 @@ def output_feedback_law(design: Design, plant: control.StateSpace,
     D = plant.D[np.ix_(rows, _columns(plant, design.surfaces))]
     if C.shape[0] != C.shape[1]:
         raise ImplementationError(
-            f"C is {C.shape[0]}x{C.shape[1]}, not square: Eq. (8) needs C^-1; design the "
-            "output feedback on the rigid model (4 states, 4 measurements)")
-    if np.linalg.cond(C) > 1e12:
-        raise ImplementationError(f"C is singular (condition number {np.linalg.cond(C):.3g})")
-    Cinv = np.linalg.inv(C)
-    m = len(design.surfaces)
-    left = np.eye(m) + design.G_x @ Cinv @ D
-    G_y = np.linalg.solve(left, design.G_x @ Cinv)
-    G_c = np.linalg.solve(left, design.G_thetac)
+            f"C is {C.shape[0]}x{C.shape[1]}, not square: Eq. (8) needs C^-1; use one output "
+            "per state (rigid model: the 4 measurements; flexible: all 6 outputs)")
+    G_y, G_c = output_gains(design.G_x, design.G_thetac, C, D)
     return OutputFeedbackLaw(G_y=G_y, G_thetac=G_c, surfaces=design.surfaces, outputs=outputs)
 
 

@@ -94,7 +94,8 @@ def augmented_problem(A: np.ndarray, B: np.ndarray, q_index: int, tau_n: float,
     return A_aug, B_aug, Q, R
 
 
-def _check_scalars(rho: float, tau_n: float) -> None:
+def check_scalars(rho: float, tau_n: float) -> None:
+    """Raise SynthesisError unless rho > 0 and tau_n > 0 s are finite."""
     if not np.isfinite(rho) or rho <= 0.0:
         raise SynthesisError(f"rho must be finite and > 0, got {rho!r}")
     if not np.isfinite(tau_n) or tau_n <= 0.0:
@@ -115,7 +116,7 @@ def synthesize(
     Defaults are the paper's canard-only design (gamma = 0, beta = 1, rho = 25).
     Raises SynthesisError if the Riccati equation has no stabilizing solution.
     """
-    _check_scalars(rho, tau_n)
+    check_scalars(rho, tau_n)
     surfaces = cost_surfaces(gamma, beta)
     states = tuple(plant.state_labels)
     if "q" not in states:
