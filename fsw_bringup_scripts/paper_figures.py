@@ -1,0 +1,342 @@
+"""Figures 1-15 of the paper from the fitted model, and the claims the paper's text makes.
+
+Root loci are over 500-2000 ft/s (Table 2's L..H), upper half plane, phugoid roots left out
+as in the paper; designs are the paper's, at 1000 ft/s with rho = 25.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from fsw_plant import linearize, linearize_batch, paper
+from fsw_plant.model import INPUTS, state_names
+from fsw_sas.implementation import output_feedback_law
+from fsw_sas.locus import velocity_locus
+from fsw_sas.modal import modal_measures_over_velocity, selection
+from fsw_sas.responses import GustResponse, free_response
+
+#: Velocity grid of the loci, ft/s.
+LOCUS_VELOCITIES = np.linspace(500.0, 2000.0, 151)
+#: Wider grid used only to find where branches cross into the right half-plane.
+STABILITY_VELOCITIES = np.linspace(500.0, 3000.0, 501)
+#: Roots slower than this (1/s) are the phugoid, left out of the loci as in the paper.
+PHUGOID_LIMIT = 0.5
+FLEX = state_names(("bending",))
+
+
+def closed_loop_matrices(velocities: np.ndarray, flexible: bool, gain: np.ndarray,
+                         surfaces: tuple[str, ...], outputs: bool) -> np.ndarray:
+    """Stacked closed-loop A over velocity: state feedback u = G x, or output feedback
+    u = (I - G_y D)^-1 G_y C x when ``outputs`` (G is then G_y on (u0, n_z, theta, q))."""
+    A, B, C, D = linearize_batch(velocities, flexible=flexible)
+    cols = [INPUTS.index(s) for s in surfaces]
+    Bs = B[:, :, cols]
+    if not outputs:
+        return A + Bs @ gain
+    Cy, Dy = C[:, :4], D[:, :4][:, :, cols]
+    loop = np.eye(len(surfaces)) - gain @ Dy
+    return A + Bs @ np.linalg.solve(loop, gain @ Cy)
+
+
+def sharp_gust_response(loop, velocity: float, t_final: float = 3.0,
+                        dt: float = 0.001) -> GustResponse:
+    """Free response to the paper's sharp 8.73 ft/s vertical gust, as its initial-condition
+    equivalent: the angle of attack starts at 8.73/U rad (0.5 deg at 1000 ft/s), every other
+    state at 0. (An impulse through the gust input would also pass through the n_z
+    measurement's feedthrough and kick the surfaces impulsively, which no actuator does.)"""
+    states = tuple(loop.state_labels)
+    x0 = np.zeros(len(states))
+    x0[states.index("alpha")] = paper.GUST_VELOCITY / velocity
+    steps = round(t_final / dt)
+    return GustResponse(time=dt * np.arange(steps + 1),
+                        states=free_response(loop.A, x0, dt, steps), names=states)
+
+
+def plot_locus(ax, velocities: np.ndarray, branches: np.ndarray, title: str) -> None:
+    keep = np.max(np.abs(branches), axis=0) > PHUGOID_LIMIT
+    for j in np.flatnonzero(keep):
+        b = branches[:, j]
+        ax.plot(b.real, np.abs(b.imag), "-", lw=1.2)
+    for label, v in paper.VELOCITY_LABELS.items():
+        k = int(np.argmin(np.abs(velocities - v)))
+        for j in np.flatnonzero(keep):
+            z = branches[k, j]
+            ax.plot(z.real, abs(z.imag), "k.", ms=5)
+            ax.annotate(label, (z.real, abs(z.imag)), textcoords="offset points",
+                        xytext=(3, 3), fontsize=8)
+    ax.axvline(0.0, color="0.6", lw=0.8)
+    ax.set_xlabel("real part, 1/s")
+    ax.set_ylabel("imaginary part, rad/s")
+    ax.set_title(title, fontsize=10)
+    ax.set_ylim(bottom=-2.0)
+    ax.grid(alpha=0.3)
+
+
+def instability_velocity(A: np.ndarray, velocities: np.ndarray) -> float | None:
+    """Lowest velocity (ft/s, interpolated) where a root enters the right half-plane."""
+    top = np.max(np.linalg.eigvals(A).real, axis=1)
+    idx = np.flatnonzero(top > 0.0)
+    if len(idx) == 0:
+        return None
+    k = idx[0]
+    if k == 0:
+        return float(velocities[0])
+    v0, v1, a0, a1 = velocities[k - 1], velocities[k], top[k - 1], top[k]
+    return float(v0 + (v1 - v0) * (-a0) / (a1 - a0))
+
+
+def _save(fig, out: Path, number: int) -> None:
+    fig.tight_layout()
+    fig.savefig(out / f"fig{number:02d}.png", dpi=110)
+    plt.close(fig)
+
+
+def locus_figure(out: Path, number: int, A: np.ndarray, title: str) -> np.ndarray:
+    branches = velocity_locus(A, LOCUS_VELOCITIES)
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    plot_locus(ax, LOCUS_VELOCITIES, branches, f"Fig. {number}: {title}")
+    _save(fig, out, number)
+    return branches
+
+
+def response_figure(out: Path, number: int, responses: list[tuple[str, object]],
+                    title: str) -> None:
+    fig, axes = plt.subplots(2, 1, figsize=(6.4, 5.6), sharex=True)
+    for label, r in responses:
+        axes[0].plot(r.time, np.degrees(r.q), label=label)
+        axes[1].plot(r.time, np.degrees(r.alpha), label=label)
+    axes[0].set_ylabel("pitch rate q, deg/s")
+    axes[1].set_ylabel("angle of attack, deg")
+    axes[1].set_xlabel("time after the 8.73 ft/s gust, s")
+    axes[0].set_title(f"Fig. {number}: {title}", fontsize=10)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    _save(fig, out, number)
+
+
+def modal_figure(out: Path, number: int, velocities: np.ndarray, measure: np.ndarray,
+                 eigenvalues: np.ndarray, ylabel: str, title: str) -> dict[str, np.ndarray]:
+    """Plot one measure (N, n) per mode class; returns the classes' curves."""
+    classes = mode_classes(eigenvalues)
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    curves = {}
+    for name, cols in classes.items():
+        curve = np.max(measure[:, cols], axis=1) if cols else np.zeros(len(velocities))
+        curves[name] = curve
+        ax.plot(velocities, curve, label=name)
+    ax.set_xlabel("velocity, ft/s")
+    ax.set_ylabel(ylabel)
+    ax.set_title(f"Fig. {number}: {title}", fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    _save(fig, out, number)
+    return curves
+
+
+def mode_classes(eigenvalues: np.ndarray) -> dict[str, list[int]]:
+    """Branch indices of the complex (bending), real stable and real unstable modes.
+
+    A branch belongs to a class by its value at the design velocity; phugoid branches left out.
+    """
+    k = int(np.argmin(np.abs(LOCUS_VELOCITIES - paper.DESIGN_VELOCITY)))
+    lam = eigenvalues[k]
+    fast = np.abs(lam) > PHUGOID_LIMIT
+    return {
+        "complex (bending)": list(np.flatnonzero(fast & (lam.imag > 1e-6))),
+        "real stable": list(np.flatnonzero(fast & (np.abs(lam.imag) <= 1e-6) & (lam.real < 0))),
+        "real unstable": list(np.flatnonzero(fast & (np.abs(lam.imag) <= 1e-6)
+                                             & (lam.real > 0))),
+    }
+
+
+def claim(figure: str, text: str, holds: bool, evidence: str) -> dict:
+    return {"figure": figure, "claim": text, "holds": bool(holds), "evidence": evidence}
+
+
+def make_all(out: Path, tables: dict, progress: Callable[[str], object] = print) -> list[dict]:
+    """Write fig01..fig15 into ``out``; return the list of figure claims."""
+    from fsw_bringup_scripts.paper_tables import designs
+
+    d = designs()
+    rigid_design, rigid = d["rigid"]
+    law = output_feedback_law(rigid_design, rigid)
+    claims: list[dict] = []
+    V = LOCUS_VELOCITIES
+
+    # Fig. 1: open loop.
+    A_open = linearize_batch(V, flexible=True)[0]
+    locus_figure(out, 1, A_open, "open-loop velocity root locus (flexible aircraft)")
+    eig = np.linalg.eigvals(A_open)
+    n_unstable = np.sum(eig.real > 0, axis=1)
+    real_unstable = np.all(np.abs(eig.imag[eig.real > 0]) < 1e-9)
+    claims.append(claim("Fig. 1", "one real root is unstable at every velocity",
+                        np.all(n_unstable == 1) and real_unstable,
+                        f"unstable roots per velocity: {n_unstable.min()}..{n_unstable.max()} "
+                        f"over {V[0]:.0f}-{V[-1]:.0f} ft/s; smallest unstable root "
+                        f"{np.min(np.max(eig.real, axis=1)):.2f} 1/s"))
+
+    # Figs. 2 and 3: rigid design on the rigid aircraft, state vs output feedback.
+    A2 = closed_loop_matrices(V, False, rigid_design.G_x, rigid_design.surfaces, False)
+    A3 = closed_loop_matrices(V, False, law.G_y, law.surfaces, True)
+    b2 = locus_figure(out, 2, A2, "rigid design, state feedback (rigid aircraft)")
+    locus_figure(out, 3, A3, "rigid design, output feedback (rigid aircraft)")
+    sp2 = b2[:, np.max(np.abs(b2), axis=0) > PHUGOID_LIMIT]
+    complex_v = V[np.max(np.abs(sp2.imag), axis=1) > 1e-9]
+    where = (f"complex between {complex_v[0]:.0f} and {complex_v[-1]:.0f} ft/s"
+             if len(complex_v) else "real throughout")
+    claims.append(claim("Fig. 2", "short-period roots real and stable over 500-2000 ft/s "
+                        "(rigid design, state feedback)",
+                        len(complex_v) == 0 and np.max(sp2.real) < 0,
+                        f"{where}; max |imag| {np.max(np.abs(sp2.imag)):.2g} rad/s; max real "
+                        f"part {np.max(sp2.real):.2f} 1/s"))
+    diff = np.max(np.abs(np.sort_complex(np.linalg.eigvals(A2)) -
+                         np.sort_complex(np.linalg.eigvals(A3))), axis=1)
+    kd = int(np.argmin(np.abs(V - 1000.0)))
+    ko = int(np.argmin(np.abs(V - 1400.0)))
+    claims.append(claim("Fig. 3 vs 2", "output and state feedback agree at the design "
+                        "condition and differ off-design",
+                        diff[kd] < 1e-6 and diff[ko] > 0.1,
+                        f"max root difference {diff[kd]:.1e} 1/s at 1000 ft/s, "
+                        f"{diff[ko]:.2f} 1/s at 1400 ft/s, {diff[-1]:.2f} 1/s at 2000 ft/s"))
+
+    # Figs. 4-5: gust responses, rigid design, rigid vs flexible aircraft.
+    from fsw_sas.implementation import output_feedback_loop, state_feedback_loop
+
+    progress("gust responses ...")
+    resp = {}
+    for number, velocity in ((4, 1000.0), (5, 1400.0)):
+        r_rigid = sharp_gust_response(
+            output_feedback_loop(linearize(velocity, flexible=False), law), velocity)
+        r_flex = sharp_gust_response(output_feedback_loop(linearize(velocity), law), velocity)
+        resp[velocity] = (r_rigid, r_flex)
+        response_figure(out, number, [("rigid aircraft", r_rigid), ("flexible aircraft", r_flex)],
+                        f"rigid design, output feedback, {velocity:.0f} ft/s")
+
+    # Fig. 6: rigid design on the flexible aircraft; stability boundaries vs Fig. 3.
+    A6 = closed_loop_matrices(V, True, law.G_y, law.surfaces, True)
+    locus_figure(out, 6, A6, "rigid design, output feedback on the flexible aircraft")
+    Vs = STABILITY_VELOCITIES
+    v3 = instability_velocity(closed_loop_matrices(Vs, False, law.G_y, law.surfaces, True), Vs)
+    v6 = instability_velocity(closed_loop_matrices(Vs, True, law.G_y, law.surfaces, True), Vs)
+    claims.append(claim("Fig. 6 vs 3", "with the rigid design on the flexible aircraft a branch "
+                        "goes unstable at a lower velocity than on the rigid aircraft",
+                        v6 is not None and (v3 is None or v6 < v3),
+                        f"flexible: unstable from {_v(v6)}; rigid: {_v(v3)} "
+                        f"(searched {Vs[0]:.0f}-{Vs[-1]:.0f} ft/s)"))
+
+    # Figs. 7-10: modal observability and controllability of the open-loop flexible aircraft.
+    A, B, _, _ = linearize_batch(V, flexible=True)
+    E = selection(FLEX, ("q", "Z_T_dot"))
+    mm = modal_measures_over_velocity(A, B[:, :, :2], E, V, inputs=("flaperon", "canard"),
+                                      outputs=("q", "Z_T_dot"))
+    obs_q = modal_figure(out, 7, V, mm.observability[:, :, 0], mm.eigenvalues,
+                         "|E T| for E = q", "modal observability in pitch rate")
+    obs_z = modal_figure(out, 8, V, mm.observability[:, :, 1], mm.eigenvalues,
+                         "|E T| for E = Z_T_dot", "modal observability in wing-tip bending rate")
+    ctrl_c = modal_figure(out, 9, V, mm.controllability[:, :, 1], mm.eigenvalues,
+                          "|T^-1 B| canard", "modal controllability of the canard")
+    modal_figure(out, 10, V, mm.controllability[:, :, 0], mm.eigenvalues,
+                 "|T^-1 B| flaperon", "modal controllability of the flaperon")
+    bend_q = obs_q["complex (bending)"]
+    bend_z = obs_z["complex (bending)"]
+    claims.append(claim("Fig. 7-8", "the complex mode is nearly all wing bending: almost "
+                        "unobservable in pitch rate, near 1 in tip bending rate",
+                        np.max(bend_q) < 0.1 and np.min(bend_z) > 0.9,
+                        f"bending mode in q: max {np.max(bend_q):.3f}; in Z_T_dot: min "
+                        f"{np.min(bend_z):.3f} over {V[0]:.0f}-{V[-1]:.0f} ft/s"))
+    real_z = np.maximum(obs_z["real stable"], obs_z["real unstable"])
+    threshold = 0.5
+    above = V[real_z > threshold]
+    v_sig = float(above[0]) if len(above) else None
+    claims.append(claim("Fig. 8", "above about 1100-1200 ft/s the real modes contribute "
+                        "significantly to bending (observability in Z_T_dot > 0.5)",
+                        v_sig is not None and 1000.0 <= v_sig <= 1300.0,
+                        f"real-mode observability in Z_T_dot first exceeds {threshold} at "
+                        f"{_v(v_sig)}; {real_z[0]:.2f} at 500 ft/s, {real_z[-1]:.2f} at 2000"))
+    kd9 = {name: float(curve[kd]) for name, curve in ctrl_c.items()}
+    claims.append(claim("Fig. 9", "all modes, bending included, are highly controllable by "
+                        "the canard",
+                        min(kd9.values()) > 0.1 * max(kd9.values()),
+                        "canard |T^-1 B| at 1000 ft/s: "
+                        + ", ".join(f"{k} {v:.3g}" for k, v in kd9.items())))
+
+    # Figs. 11-15: flexible designs (state feedback on the flexible aircraft).
+    flex_design, _ = d["canard"]
+    A11 = closed_loop_matrices(V, True, flex_design.G_x, flex_design.surfaces, False)
+    b11 = locus_figure(out, 11, A11, "flexible canard design")
+    v11 = instability_velocity(closed_loop_matrices(Vs, True, flex_design.G_x,
+                                                    flex_design.surfaces, False), Vs)
+    claims.append(claim("Fig. 11 vs 6", "the flexible design stays stable to a higher "
+                        "velocity than the rigid design on the flexible aircraft",
+                        v6 is not None and (v11 is None or v11 > v6),
+                        f"flexible design unstable from {_v(v11)}; rigid design on the "
+                        f"flexible aircraft from {_v(v6)}"))
+    sp11 = np.sort(b11[kd][np.abs(b11[kd].imag) < 1e-9].real)[:2]
+    sp2d = np.sort(b2[kd][np.abs(b2[kd].imag) < 1e-9].real)[:2]
+    close = np.max(np.abs(sp11 - sp2d) / np.abs(sp2d))
+    claims.append(claim("Fig. 11 vs 2", "the short-period branch is close to the rigid "
+                        "design's, real roots almost identical at 1000 ft/s",
+                        close < 0.15,
+                        f"real roots at 1000 ft/s: {sp11[0]:.2f}, {sp11[1]:.2f} (flexible "
+                        f"design) vs {sp2d[0]:.2f}, {sp2d[1]:.2f} (Fig. 2); largest "
+                        f"difference {close:.1%}"))
+    flex_resp = {}
+    for number, velocity in ((12, 1000.0), (13, 1400.0)):
+        r = sharp_gust_response(state_feedback_loop(linearize(velocity), flex_design), velocity)
+        flex_resp[velocity] = r
+        response_figure(out, number, [("rigid design, rigid aircraft", resp[velocity][0]),
+                                      ("flexible design, flexible aircraft", r)],
+                        f"flexible canard design, {velocity:.0f} ft/s")
+    ref = resp[1000.0][0]
+    dev12 = _deviation(flex_resp[1000.0], ref)
+    dev4 = _deviation(resp[1000.0][1], ref)
+    claims.append(claim("Fig. 12 vs 4", "with the flexible design the elastic contribution is "
+                        "barely visible at the design condition (closer to the rigid analysis "
+                        "than the rigid design on the flexible aircraft)",
+                        dev12 < dev4,
+                        f"max |q - q_rigid| / max |q_rigid|: {dev12:.1%} (Fig. 12) vs "
+                        f"{dev4:.1%} (Fig. 4)"))
+
+    flap_design, _ = d["flaperon"]
+    both_design, _ = d["both"]
+    A14 = closed_loop_matrices(V, True, flap_design.G_x, flap_design.surfaces, False)
+    A15 = closed_loop_matrices(V, True, both_design.G_x, both_design.surfaces, False)
+    locus_figure(out, 14, A14, "flexible design, flaperon only")
+    locus_figure(out, 15, A15, "flexible design, canard and flaperon")
+    v14 = instability_velocity(closed_loop_matrices(Vs, True, flap_design.G_x,
+                                                    flap_design.surfaces, False), Vs)
+    r14 = sharp_gust_response(state_feedback_loop(linearize(1000.0), flap_design), 1000.0)
+    peak14 = float(np.max(np.abs(r14.q)))
+    peak12 = float(np.max(np.abs(flex_resp[1000.0].q)))
+    claims.append(claim("Fig. 14", "flaperon-only control stabilizes the aircraft but is less "
+                        "desirable than canard-only (larger gust pitch-rate peak or earlier "
+                        "instability)",
+                        (v14 is None or v14 > V[0]) and
+                        (peak14 > peak12 or (v14 is not None and (v11 is None or v14 < v11))),
+                        f"peak gust q at 1000 ft/s: {np.degrees(peak14):.3f} deg/s flaperon vs "
+                        f"{np.degrees(peak12):.3f} deg/s canard; unstable from {_v(v14)} vs "
+                        f"{_v(v11)}"))
+    t6 = tables["values"]["table6"]
+    ordering = t6["canard"][1] > t6["both"][1] and t6["flaperon"][0] > t6["both"][0]
+    claims.append(claim("Table 6", "adding the flaperon lowers both surfaces' RMS a little "
+                        "(canard-only canard > combined canard; flaperon-only flaperon > "
+                        "combined flaperon)", ordering,
+                        f"canard {t6['canard'][1]:.4f} > {t6['both'][1]:.4f}; flaperon "
+                        f"{t6['flaperon'][0]:.4f} > {t6['both'][0]:.4f} rad"))
+    return claims
+
+
+def _v(v: float | None) -> str:
+    return "never (stable throughout)" if v is None else f"{v:.0f} ft/s"
+
+
+def _deviation(r, ref) -> float:
+    return float(np.max(np.abs(r.q - ref.q)) / np.max(np.abs(ref.q)))
