@@ -1,0 +1,77 @@
+"""Closed-loop responses to the paper's sharp vertical gust (Figs. 4, 5, 12, 13).
+
+The paper's "impulsive 8.73 ft/s gust" is modelled as a Dirac impulse in the gust input
+(ft/s, positive up) of area ``amplitude * duration`` (ft; by default 8.73 ft/s over 1 s).
+For x_dot = A x + b_w w, such an impulse at t = 0 is exactly the initial condition
+x(0+) = b_w * area followed by the free response, which is what is computed, with the exact
+transition matrix expm(A dt) on a uniform time grid. (A one-sample impulse through
+control.forced_response would be interpolated linearly and give half the response.) The
+Dirac part of any direct feedthrough of the gust into the outputs is not represented; the
+returned signals are states, which have none.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control
+import numpy as np
+import scipy.linalg
+
+#: The paper's sharp gust, ft/s (0.5 deg of angle of attack at 1000 ft/s).
+GUST_FT_S = 8.73
+
+
+@dataclass(frozen=True)
+class GustResponse:
+    """State histories after the gust: ``time`` (N,) s, ``states`` (N, n) named ``names``.
+
+    ``q`` (rad/s), ``alpha`` (rad) and ``Z_T`` (1, positive tip-down; None on a rigid
+    model) are views of the corresponding state columns.
+    """
+
+    time: np.ndarray
+    states: np.ndarray
+    names: tuple[str, ...]
+
+    def state(self, name: str) -> np.ndarray:
+        return self.states[:, self.names.index(name)]
+
+    @property
+    def q(self) -> np.ndarray:
+        return self.state("q")
+
+    @property
+    def alpha(self) -> np.ndarray:
+        return self.state("alpha")
+
+    @property
+    def Z_T(self) -> np.ndarray | None:  # noqa: N802 (the paper's symbol)
+        return self.state("Z_T") if "Z_T" in self.names else None
+
+
+def free_response(A: np.ndarray, x0: np.ndarray, dt: float, steps: int) -> np.ndarray:
+    """x(k dt) = expm(A k dt) x0 for k = 0..steps, shape (steps + 1, n)."""
+    if not np.isfinite(dt) or dt <= 0.0:
+        raise ValueError(f"dt must be positive and finite (s), got {dt!r}")
+    phi = scipy.linalg.expm(np.asarray(A, dtype=float) * dt)
+    x = np.empty((steps + 1, len(x0)))
+    x[0] = x0
+    for k in range(steps):
+        x[k + 1] = phi @ x[k]
+    return x
+
+
+def gust_response(loop: control.StateSpace, *, amplitude: float = GUST_FT_S,
+                  duration: float = 1.0, t_final: float = 3.0,
+                  dt: float = 0.001) -> GustResponse:
+    """Response of ``loop`` (inputs include 'gust', ft/s) to the impulsive gust of area
+    ``amplitude`` (ft/s) * ``duration`` (s), over 0..``t_final`` s every ``dt`` s.
+    """
+    if "gust" not in loop.input_labels:
+        raise ValueError("the loop has no input named 'gust'")
+    steps = round(t_final / dt)
+    x0 = loop.B[:, loop.input_labels.index("gust")] * (amplitude * duration)
+    x = free_response(loop.A, x0, dt, steps)
+    return GustResponse(time=dt * np.arange(steps + 1), states=x,
+                        names=tuple(loop.state_labels))

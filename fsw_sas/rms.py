@@ -1,0 +1,69 @@
+"""Stationary RMS activity of a closed loop driven by the pilot's stick noise (Table 6).
+
+The commanded pitch rate theta_c is the stick Gauss-Markov state
+d(theta_c)/dt = -theta_c / tau_n + v, with v white noise of intensity W = 2 V / tau_n so that
+theta_c has the stationary variance V ((rad/s)^2; the paper's V = 0.061). Appending theta_c
+to the closed loop's state gives x_a = (x, theta_c) with
+
+    A_a = [[A_cl, b_c], [0, -1/tau_n]],   G = (0, ..., 0, 1)^T,
+
+and the stationary covariance P solves A_a P + P A_a^T + G W G^T = 0. The RMS of an output
+y = C_a x_a (C_a = [C_cl, d_c]) is sqrt(diag(C_a P C_a^T)).
+"""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+import scipy.linalg
+
+from fsw_sas.synthesis import STICK_STATE
+
+#: Stationary variance of the commanded pitch rate, (rad/s)^2 (Table 6).
+STICK_VARIANCE = 0.061
+
+
+def stick_augmented(A: np.ndarray, b_stick: np.ndarray, C: np.ndarray, d_stick: np.ndarray,
+                    tau_n: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(A_a, G, C_a) of the loop with the stick state appended (see the module doc).
+
+    A (n, n) closed-loop matrix, b_stick (n,) its theta_c input column, C (p, n) and
+    d_stick (p,) the outputs' state and theta_c feedthrough. G has shape (n + 1, 1).
+    """
+    if not np.isfinite(tau_n) or tau_n <= 0.0:
+        raise ValueError(f"tau_n must be positive and finite (s), got {tau_n!r}")
+    n = A.shape[0]
+    A_a = np.zeros((n + 1, n + 1))
+    A_a[:n, :n] = A
+    A_a[:n, n] = b_stick
+    A_a[n, n] = -1.0 / tau_n
+    G = np.zeros((n + 1, 1))
+    G[n, 0] = 1.0
+    return A_a, G, np.hstack([C, np.asarray(d_stick)[:, None]])
+
+
+def stationary_covariance(A: np.ndarray, G: np.ndarray, W: float) -> np.ndarray:
+    """P solving A P + P A^T + G W G^T = 0 (A stable); raises ValueError if A is not."""
+    if np.max(np.linalg.eigvals(A).real) >= 0.0:
+        raise ValueError("the loop is not stable: no stationary covariance")
+    P = scipy.linalg.solve_continuous_lyapunov(A, -W * (G @ G.T))
+    return 0.5 * (P + P.T)
+
+
+def rms_activity(loop: control.StateSpace, *, tau_n: float = 0.2,
+                 variance: float = STICK_VARIANCE) -> dict[str, float]:
+    """Stationary RMS of every output of ``loop`` under the stick noise, by output name.
+
+    ``loop`` is a closed loop from fsw_sas.implementation (inputs (theta_c, gust); outputs
+    the plant's outputs then the surfaces), so the result holds e.g. 'canard' in rad, 'q' in
+    rad/s, 'n_z' in g, plus 'theta_c' itself (sqrt(variance), rad/s). The gust is off.
+    """
+    if not np.isfinite(variance) or variance < 0.0:
+        raise ValueError(f"variance must be finite and >= 0 (rad/s)^2, got {variance!r}")
+    i = loop.input_labels.index(STICK_STATE)
+    A_a, G, C_a = stick_augmented(loop.A, loop.B[:, i], loop.C, loop.D[:, i], tau_n)
+    P = stationary_covariance(A_a, G, 2.0 * variance / tau_n)
+    names = [*loop.output_labels, STICK_STATE]
+    C_all = np.vstack([C_a, np.eye(len(A_a))[-1]])
+    rms = np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", C_all, P, C_all), 0.0))
+    return dict(zip(names, rms.tolist(), strict=True))
