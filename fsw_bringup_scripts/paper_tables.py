@@ -11,12 +11,12 @@ import json
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from fsw_plant import linearize, load_parameters, paper
 from fsw_plant.fit import split_eigenvalues
 from fsw_plant.parameters import default_parameter_path
 from fsw_sas.implementation import output_feedback_law, output_feedback_loop, state_feedback_loop
+from fsw_sas.rms import rms_activity
 from fsw_sas.synthesis import Design, synthesize
 
 
@@ -65,25 +65,6 @@ def designs(tau_n: float | None = None) -> dict[str, tuple[Design, object]]:
     for case, (gamma, beta) in paper.DESIGN_WEIGHTS.items():
         out[case] = (synthesize(flex, rho=paper.RHO, gamma=gamma, beta=beta, tau_n=tau), flex)
     return out
-
-
-def stick_rms(design: Design, plant, variance: float = paper.STICK_VARIANCE) -> np.ndarray:
-    """Stationary RMS of each surface (rad) under the stick noise of variance ``variance``.
-
-    The stick is the Gauss-Markov state d(delta_s)/dt = -delta_s/tau_n + v, white-noise
-    intensity 2 V / tau_n so that var(delta_s) = V; Lyapunov equation of the closed loop.
-    """
-    loop = state_feedback_loop(plant, design)
-    n = loop.nstates
-    A = np.zeros((n + 1, n + 1))
-    A[:n, :n] = loop.A
-    A[:n, n] = loop.B[:, 0]
-    A[n, n] = -1.0 / design.tau_n
-    noise = np.zeros((n + 1, n + 1))
-    noise[n, n] = 2.0 * variance / design.tau_n
-    X = scipy.linalg.solve_continuous_lyapunov(A, -noise)
-    gains = design.gains
-    return np.sqrt(np.diag(gains @ X @ gains.T))
 
 
 def compute(tau_n: float | None = None) -> dict:
@@ -163,7 +144,8 @@ def compute(tau_n: float | None = None) -> dict:
     table6 = {}
     for case in paper.DESIGN_WEIGHTS:
         design, plant = d[case]
-        rms = dict(zip(design.surfaces, stick_rms(design, plant), strict=True))
+        rms = rms_activity(state_feedback_loop(plant, design), tau_n=design.tau_n,
+                           variance=paper.STICK_VARIANCE)
         pair = [rms.get("flaperon"), rms.get("canard")]
         table6[case] = pair
         for surface, theirs, ours in zip(("flaperon", "canard"), paper.TABLE6[case], pair,
