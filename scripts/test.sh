@@ -7,4 +7,6 @@ source .venv/bin/activate
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export AMENT_PREFIX_PATH="$PWD/.venv${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
 ruff check .
+# The paper's reproduction for the committed parameters, figures included (kept in out/paper).
+fsw-paper --output out/paper
 python -m pytest -q "$@"
