@@ -178,7 +178,7 @@ def test_gust_impulse_equals_the_limit_of_short_pulses(canard_loop):
     j = canard_loop.input_labels.index("gust")
     errors = []
     for width in (1e-3, 1e-4):
-        Ad, Bd = discretize(canard_loop.A, canard_loop.B[:, [j]], width)
+        _, Bd = discretize(canard_loop.A, canard_loop.B[:, [j]], width)
         x_pulse = Bd[:, 0] * (area / width)
         x_first = scipy.linalg.expm(canard_loop.A * (0.01 - width)) @ x_pulse
         later = free_response(canard_loop.A, x_first, 0.01, 99)
