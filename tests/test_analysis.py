@@ -147,7 +147,9 @@ def test_rms_matches_a_seeded_monte_carlo_of_the_exactly_discretized_loop(canard
     van_loan = scipy.linalg.expm(np.block([[-A_a, W * G @ G.T], [np.zeros((n, n)), A_a.T]]) * dt)
     phi = van_loan[n:, n:].T
     Qd = phi @ van_loan[:n, n:]
-    L = np.linalg.cholesky(0.5 * (Qd + Qd.T))
+    # Qd is only positive semidefinite (the noise drives the stick alone): factor by eigh.
+    w, U = np.linalg.eigh(0.5 * (Qd + Qd.T))
+    L = U * np.sqrt(np.clip(w, 0.0, None))
     rng = np.random.default_rng(20240613)
     chains, burn, record = 64, round(20 / dt), round(80 / dt)
     x = np.zeros((chains, n))
