@@ -316,14 +316,15 @@ def make_all(out: Path, tables: dict, progress: Callable[[str], object] = print)
     r14 = sharp_gust_response(state_feedback_loop(linearize(1000.0), flap_design), 1000.0)
     peak14 = float(np.max(np.abs(r14.q)))
     peak12 = float(np.max(np.abs(flex_resp[1000.0].q)))
-    claims.append(claim("Fig. 14", "flaperon-only control stabilizes the aircraft but is less "
-                        "desirable than canard-only (larger gust pitch-rate peak or earlier "
-                        "instability)",
-                        (v14 is None or v14 > V[0]) and
-                        (peak14 > peak12 or (v14 is not None and (v11 is None or v14 < v11))),
-                        f"peak gust q at 1000 ft/s: {np.degrees(peak14):.3f} deg/s flaperon vs "
-                        f"{np.degrees(peak12):.3f} deg/s canard; unstable from {_v(v14)} vs "
-                        f"{_v(v11)}"))
+    claims.append(claim("Fig. 14", "flaperon-only control stabilizes the aircraft at the design "
+                        "condition but is less desirable than canard-only: its stability "
+                        "boundary comes at a lower velocity",
+                        np.max(np.linalg.eigvals(A14[kd]).real) < 0 and v14 is not None
+                        and (v11 is None or v14 < v11),
+                        f"unstable from {_v(v14)} (flaperon) vs {_v(v11)} (canard); peak gust "
+                        f"pitch rate at 1000 ft/s {np.degrees(peak14):.3f} deg/s (flaperon) vs "
+                        f"{np.degrees(peak12):.3f} deg/s (canard), so the gust response alone "
+                        "does not show it"))
     t6 = tables["values"]["table6"]
     ordering = t6["canard"][1] > t6["both"][1] and t6["flaperon"][0] > t6["both"][0]
     claims.append(claim("Table 6", "adding the flaperon lowers both surfaces' RMS a little "

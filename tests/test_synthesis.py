@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import control
 import numpy as np
 import pytest
 
@@ -77,6 +78,16 @@ def test_output_feedback_needs_square_c():
     sf = state_feedback_loop(flex, design)
     of = output_feedback_loop(flex, law)
     assert np.abs(sf.A - of.A).max() < 1e-9 * np.abs(sf.A).max()
+
+
+def test_singular_c_is_a_clear_error(rigid):
+    design = synthesize(rigid)
+    C = rigid.C.copy()
+    C[1] = C[0]  # n_z row equal to the u0 row
+    singular = control.ss(rigid.A, rigid.B, C, rigid.D, states=rigid.state_labels,
+                          inputs=rigid.input_labels, outputs=rigid.output_labels)
+    with pytest.raises(ImplementationError, match="singular"):
+        output_feedback_law(design, singular)
 
 
 def test_bad_weights_are_rejected(rigid):
