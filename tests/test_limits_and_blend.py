@@ -20,7 +20,7 @@ from fsw_sas.synthesis import synthesize
 
 def test_command_inside_limits_passes_unchanged():
     cmd = np.array([0.01, -0.02])
-    out = apply_limits(cmd, np.array([0.0, 0.0]), 0.01)
+    out = apply_limits(cmd, np.array([0.005, -0.015]), 0.01)
     assert np.array_equal(out.applied, cmd)
     assert not out.saturated
 
