@@ -1,0 +1,286 @@
+"""Record the FSW graph's topics to a rosbag2 bag (MCAP or sqlite3) without rosbag2.
+
+``BagRecorder`` is a node that discovers the selected topics (``/clock``, ``/diagnostics``,
+``/parameter_events`` and every ``/fsw/*`` topic, plus any named extra), subscribes to each
+with ``raw=True`` as soon as a publisher appears, and writes every message's serialized CDR
+bytes with its receive time (the node's clock, ns; wall time unless ``use_sim_time``) through
+``rosbags.rosbag2.Writer`` (bag version 9, message definitions from the ROS 2 Jazzy typestore).
+The QoS profiles that the publishers offer (``get_publishers_info_by_topic``) go into the
+bag's metadata as ``offered_qos_profiles``, and the subscription adapts to them as rosbag2
+does: reliable only if every publisher is reliable, transient-local only if every publisher is.
+
+``record()`` runs a recorder until a duration passes or SIGINT/SIGTERM arrives, then closes the
+bag (metadata.yaml and the MCAP summary are written on close, so the bag is valid after a
+signal). CLI: ``fsw-record -o BAG [--storage mcap|sqlite3] [--duration S] [--topic T ...]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import signal
+import sys
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import FrameType
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from rosbags.interfaces import (
+    Connection,
+    Qos,
+    QosDurability,
+    QosHistory,
+    QosLiveliness,
+    QosReliability,
+    QosTime,
+)
+from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
+from rosbags.typesys import Stores, get_typestore
+from rosbags.typesys.store import Typestore
+
+from fsw_bringup_scripts.cli import OneLineArgumentParser
+
+#: Topics recorded besides every /fsw/* topic.
+BASE_TOPICS = ("/clock", "/diagnostics", "/parameter_events")
+FSW_PREFIX = "/fsw/"
+STORAGE_PLUGINS = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
+#: History depth of the recorder's subscriptions (deep, so bursts are not dropped).
+SUBSCRIPTION_DEPTH = 1000
+
+
+def _qos_time(duration) -> QosTime:
+    sec, nsec = divmod(int(duration.nanoseconds), 1_000_000_000)
+    return QosTime(sec=sec, nsec=nsec)
+
+
+def to_bag_qos(profile: QoSProfile) -> Qos:
+    """An rclpy ``QoSProfile`` (as offered by a publisher) as a rosbags ``Qos`` record."""
+    return Qos(
+        history=QosHistory[profile.history.name],
+        depth=int(profile.depth),
+        reliability=QosReliability[profile.reliability.name],
+        durability=QosDurability[profile.durability.name],
+        deadline=_qos_time(profile.deadline),
+        lifespan=_qos_time(profile.lifespan),
+        liveliness=QosLiveliness[profile.liveliness.name],
+        liveliness_lease_duration=_qos_time(profile.liveliness_lease_duration),
+        avoid_ros_namespace_conventions=bool(profile.avoid_ros_namespace_conventions),
+    )
+
+
+def subscription_qos(offered: list[QoSProfile]) -> QoSProfile:
+    """The recorder's QoS for publishers offering ``offered``, adapted as rosbag2 does."""
+    reliable = bool(offered) and all(
+        p.reliability == ReliabilityPolicy.RELIABLE for p in offered
+    )
+    transient = bool(offered) and all(
+        p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in offered
+    )
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=SUBSCRIPTION_DEPTH,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE,
+    )
+
+
+def is_selected(topic: str, extra: Iterable[str] = ()) -> bool:
+    """Whether ``topic`` is recorded: a base topic, a /fsw/* topic, or one of ``extra``."""
+    return topic in BASE_TOPICS or topic.startswith(FSW_PREFIX) or topic in set(extra)
+
+
+@dataclass
+class RecordSummary:
+    """What a recording wrote: bag path, storage, message count per topic."""
+
+    path: Path
+    storage: str
+    counts: dict[str, int] = field(default_factory=dict)
+
+
+class BagRecorder(Node):
+    """Node that writes the selected topics to an open rosbags ``Writer``."""
+
+    def __init__(
+        self,
+        writer: Writer,
+        *,
+        typestore: Typestore | None = None,
+        extra_topics: Iterable[str] = (),
+        discovery_period: float = 0.1,
+        node_name: str = "fsw_recorder",
+        **kwargs,
+    ) -> None:
+        super().__init__(node_name, start_parameter_services=False, **kwargs)
+        self.writer = writer
+        self.typestore = typestore or get_typestore(Stores.ROS2_JAZZY)
+        self.extra_topics = tuple(extra_topics)
+        self.connections: dict[str, Connection | None] = {}
+        self.counts: dict[str, int] = {}
+        self._recorder_subscriptions: list = []
+        self._discover()
+        self._discovery_timer = self.create_timer(discovery_period, self._discover)
+
+    def _discover(self) -> None:
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.connections or not is_selected(topic, self.extra_topics):
+                continue
+            infos = [i for i in self.get_publishers_info_by_topic(topic)
+                     if i.topic_type == types[0]]
+            if not infos:
+                continue
+            self._subscribe(topic, types[0], [i.qos_profile for i in infos])
+
+    def _subscribe(self, topic: str, msgtype: str, offered: list[QoSProfile]) -> None:
+        if msgtype not in self.typestore.fielddefs:
+            self.get_logger().warning(f"not recording {topic}: unknown type {msgtype}")
+            self.connections[topic] = None
+            return
+        connection = self.writer.add_connection(
+            topic,
+            msgtype,
+            typestore=self.typestore,
+            serialization_format="cdr",
+            offered_qos_profiles=[to_bag_qos(p) for p in offered],
+        )
+        self.connections[topic] = connection
+        self.counts[topic] = 0
+
+        def write(data: bytes, connection=connection, topic=topic) -> None:
+            self.writer.write(connection, self.get_clock().now().nanoseconds, data)
+            self.counts[topic] += 1
+
+        self._recorder_subscriptions.append(
+            self.create_subscription(
+                message_class(msgtype), topic, write, subscription_qos(offered), raw=True
+            )
+        )
+        self.get_logger().info(f"recording {topic} [{msgtype}]")
+
+    def stop(self) -> None:
+        """Stop recording: destroy the timer and subscriptions (the caller closes the bag)."""
+        self.destroy_timer(self._discovery_timer)
+        for subscription in self._recorder_subscriptions:
+            self.destroy_subscription(subscription)
+        self._recorder_subscriptions.clear()
+
+
+
+def message_class(msgtype: str) -> type:
+    """The Python message class of a ROS 2 type name such as ``sensor_msgs/msg/JointState``."""
+    package, kind, name = msgtype.split("/")
+    return getattr(importlib.import_module(f"{package}.{kind}"), name)
+
+
+def open_writer(path: str | Path, storage: str = "mcap") -> Writer:
+    """An opened rosbag2 version-9 ``Writer`` at ``path`` (must not exist) for ``storage``."""
+    if storage not in STORAGE_PLUGINS:
+        raise ValueError(f"unknown storage {storage!r}; use one of {', '.join(STORAGE_PLUGINS)}")
+    writer = Writer(Path(path), version=9, storage_plugin=STORAGE_PLUGINS[storage])
+    writer.open()
+    return writer
+
+
+def record(
+    path: str | Path,
+    *,
+    storage: str = "mcap",
+    duration: float | None = None,
+    extra_topics: Iterable[str] = (),
+    should_stop: Callable[[], bool] | None = None,
+    context=None,
+) -> RecordSummary:
+    """Record to a new bag at ``path`` until ``duration`` s (wall) pass or ``should_stop()``.
+
+    Spins a ``SingleThreadedExecutor`` in bounded steps; the bag is closed (and so valid)
+    however the loop ends. ``context`` must be an initialized rclpy Context (default: the
+    global one).
+    """
+    writer = open_writer(path, storage)
+    executor = SingleThreadedExecutor(context=context)
+    recorder = None
+    try:
+        recorder = BagRecorder(writer, extra_topics=extra_topics, context=context)
+        executor.add_node(recorder)
+        deadline = None if duration is None else time.monotonic() + duration
+        while context_ok(context) and not (should_stop and should_stop()):
+            if deadline is not None and time.monotonic() >= deadline:
+                break
+            executor.spin_once(timeout_sec=0.05)
+        counts = dict(recorder.counts)
+    finally:
+        if recorder is not None:
+            recorder.stop()
+        executor.shutdown(timeout_sec=1.0)
+        if recorder is not None:
+            recorder.destroy_node()
+        writer.close()
+    return RecordSummary(Path(path), storage, counts)
+
+
+def context_ok(context) -> bool:
+    """Whether the rclpy context (None: the global one) is still initialized."""
+    return rclpy.ok(context=context)
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    parser = OneLineArgumentParser(
+        prog="fsw-record",
+        description="Record /clock, /diagnostics, /parameter_events and /fsw/* to a rosbag2 bag.",
+    )
+    parser.add_argument("-o", "--output", required=True, help="bag directory to create")
+    parser.add_argument("--storage", choices=sorted(STORAGE_PLUGINS), default="mcap")
+    parser.add_argument("--duration", type=float, help="stop after this many seconds")
+    parser.add_argument(
+        "--topic", action="append", default=[], help="extra topic to record (repeatable)"
+    )
+    argv = list(argv or [])
+    split = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
+    args = parser.parse_args(argv[:split])
+    if args.duration is not None and not args.duration > 0:
+        parser.error(f"--duration must be positive, got {args.duration}")
+    if Path(args.output).exists():
+        parser.error(f"bag path {args.output} exists already; not overwriting")
+    args.ros_args = argv[split:]
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    """CLI entry point ``fsw-record``; stops cleanly on SIGINT/SIGTERM or after --duration."""
+    args = parse_args(sys.argv[1:] if argv is None else argv)
+    stop = False
+
+    def request_stop(signum: int, frame: FrameType | None) -> None:
+        nonlocal stop
+        stop = True
+
+    rclpy.init(args=["fsw-record", *args.ros_args], signal_handler_options=SignalHandlerOptions.NO)
+    signal.signal(signal.SIGINT, request_stop)
+    signal.signal(signal.SIGTERM, request_stop)
+    try:
+        summary = record(
+            args.output,
+            storage=args.storage,
+            duration=args.duration,
+            extra_topics=args.topic,
+            should_stop=lambda: stop,
+        )
+    except (WriterError, OSError) as error:
+        print(f"fsw-record: error: {error}", file=sys.stderr)
+        return 1
+    finally:
+        if rclpy.ok():
+            rclpy.shutdown()
+    total = sum(summary.counts.values())
+    print(f"wrote {total} messages on {len(summary.counts)} topics to {summary.path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
