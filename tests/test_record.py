@@ -283,6 +283,7 @@ def test_fsw_record_cli_stops_cleanly_on_signal(ros_context, tmp_path, signum):
         out, err = proc.communicate(timeout=10)
         assert proc.returncode == 0, err
         assert "Traceback" not in err
+        assert out.startswith("wrote ") and str(bag) in out
     finally:
         if proc.poll() is None:
             proc.kill()
