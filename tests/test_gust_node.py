@@ -140,3 +140,46 @@ def test_bad_parameters_rejected_with_reason_over_the_service(graph):
     assert int(values["rejected_parameter_changes"]) >= 2
     assert "tornado" in values["last_rejection"] or "pulse_width" in values["last_rejection"]
     assert not short_pulse.successful and "pulse_width" in short_pulse.reason
+
+
+def test_realtime_mode_publishes_from_clock_time(ros_context):
+    from rosgraph_msgs.msg import Clock
+
+    gust_node = GustNode(
+        context=ros_context,
+        parameter_overrides=[
+            Parameter("realtime", value=True),
+            Parameter("gust_type", value="sharp"),
+            Parameter("gust_start", value=1.0),
+            Parameter("pulse_width", value=0.5),
+        ],
+    )
+    probe = Node("probe", context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(gust_node)
+    executor.add_node(probe)
+    gusts: list[Vector3Stamped] = []
+    try:
+        assert gust_node.get_parameter("use_sim_time").value is True
+        probe.create_subscription(Vector3Stamped, "/fsw/gust", gusts.append, QOS)
+        clock_pub = probe.create_publisher(Clock, "/clock", 10)
+        assert spin_until(executor, lambda: clock_pub.get_subscription_count() > 0, 10.0)
+        sim_ns = 900_000_000
+        deadline = time.monotonic() + 10.0
+        while sim_ns < 1_600_000_000 and time.monotonic() < deadline:
+            clock = Clock()
+            clock.clock.sec, clock.clock.nanosec = divmod(sim_ns, 1_000_000_000)
+            clock_pub.publish(clock)
+            spin_until(executor, lambda: False, 0.005)
+            sim_ns += 10_000_000
+        spin_until(executor, lambda: False, 0.1)
+        assert len(gusts) > 10
+        for g in gusts:
+            t = g.header.stamp.sec + g.header.stamp.nanosec * 1e-9
+            assert 0.9 <= t <= 1.6
+            assert g.vector.z == (gust_node._source.gust(t))
+        assert {g.vector.z for g in gusts} == {0.0, gust_node._source.config.gust_amplitude}
+    finally:
+        executor.shutdown(timeout_sec=1.0)
+        probe.destroy_node()
+        gust_node.destroy_node()
