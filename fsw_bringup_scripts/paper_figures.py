@@ -325,6 +325,14 @@ def make_all(out: Path, tables: dict, progress: Callable[[str], object] = print)
                         f"pitch rate at 1000 ft/s {np.degrees(peak14):.3f} deg/s (flaperon) vs "
                         f"{np.degrees(peak12):.3f} deg/s (canard), so the gust response alone "
                         "does not show it"))
+    signs = tables["table4_signs"]
+    expected = {"Z_T": 1, "Z_T_dot": -1}
+    claims.append(claim("Table 4 (signs)", "Z_T is positive tip-down: in both real modes of the "
+                        "flexible implementation Z_T has the sign of q and Z_T_dot the opposite",
+                        all(signs[m] == expected for m in ("fast", "slow")),
+                        "signs relative to q: " + "; ".join(
+                            f"{m}: Z_T {signs[m]['Z_T']:+d}, Z_T_dot {signs[m]['Z_T_dot']:+d}"
+                            for m in ("fast", "slow")) + " (paper: +, - in both)"))
     t6 = tables["values"]["table6"]
     ordering = t6["canard"][1] > t6["both"][1] and t6["flaperon"][0] > t6["both"][0]
     claims.append(claim("Table 6", "adding the flaperon lowers both surfaces' RMS a little "

@@ -112,6 +112,14 @@ def compute(tau_n: float | None = None) -> dict:
             add(f"table4.flexible.eigenvectors.{name}.{state}", value,
                 float(vec[paper.FLEX_STATES.index(state)]))
 
+    # Signs of the elastic components relative to q in the real modes (paper: Z_T +, Z_T_dot -).
+    signs = {}
+    for name in ("fast", "slow"):
+        vec = unit_eigenvector(of.A, froots[name])
+        q = vec[paper.FLEX_STATES.index("q")]
+        signs[name] = {s: int(np.sign((vec[paper.FLEX_STATES.index(s)] / q).real))
+                       for s in ("Z_T", "Z_T_dot")}
+
     table5 = {}
     elastic_ratios = {}
     for case in paper.DESIGN_WEIGHTS:
@@ -165,4 +173,4 @@ def compute(tau_n: float | None = None) -> dict:
         "table6": table6,
     }
     return {"rows": rows, "values": values, "elastic_gain_ratios": elastic_ratios,
-            "fitted": sorted(fitted)}
+            "fitted": sorted(fitted), "table4_signs": signs}
