@@ -77,20 +77,24 @@ def care_batch(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, *,
     H = np.block([[A, -S], [-Q, -np.swapaxes(A, 1, 2)]])
     lam, V = np.linalg.eig(H)
     scale = np.abs(lam).max(axis=1, keepdims=True)
-    on_axis = np.abs(lam.real) <= 1e-12 * scale
+    stable = lam.real < -1e-12 * scale
+    bad = (np.abs(lam.real) <= 1e-12 * scale).any(axis=1) | (stable.sum(axis=1) != n)
     idx = np.argsort(lam.real, axis=1)[:, :n]
     U = np.take_along_axis(V, idx[:, None, :], axis=2)
     U1, U2 = U[:, :n], U[:, n:]
+    bad |= ~(np.linalg.cond(U1) < 1e12)
+    # Problems without a solution get a harmless stand-in so that the stacked solves run.
+    U1[bad], U2[bad] = np.eye(n), 0.0
     X = np.swapaxes(np.linalg.solve(np.swapaxes(U1, 1, 2), np.swapaxes(U2, 1, 2)), 1, 2).real
     X = 0.5 * (X + np.swapaxes(X, 1, 2))
     At = np.swapaxes(A, 1, 2)
     for _ in range(newton_steps):
-        closed = A - S @ X
-        residual = At @ X + X @ A - X @ S @ X + Q
+        closed = np.where(bad[:, None, None], -np.eye(n), A - S @ X)
+        residual = np.where(bad[:, None, None], 0.0, At @ X + X @ A - X @ S @ X + Q)
         X = X + lyapunov_batch(closed, residual)
     closed = np.linalg.eigvals(A - S @ X)
-    bad = np.flatnonzero(on_axis.any(axis=1) | (closed.real.max(axis=1) >= 0.0)
-                         | ~np.isfinite(X).all(axis=(1, 2)))
-    if bad.size:
-        raise RiccatiError(f"no stabilizing Riccati solution for problem(s) {bad.tolist()}")
+    bad |= (closed.real.max(axis=1) >= 0.0) | ~np.isfinite(X).all(axis=(1, 2))
+    if bad.any():
+        raise RiccatiError("no stabilizing Riccati solution for problem(s) "
+                           f"{np.flatnonzero(bad).tolist()}")
     return X.reshape((*batch, n, n))
