@@ -19,8 +19,10 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+import scipy.io
 
 from fsw_plant.model import DISTURBANCES, SURFACES, VELOCITY_RANGE, linearize
+from fsw_sas.eigen import eigen_table, format_table
 
 EXPORT_FORMATS = (".json", ".npz", ".mat")
 
@@ -105,15 +107,11 @@ def write_model(doc: dict, path: Path) -> None:
         with path.open("wb") as fh:
             np.savez(fh, **{k: np.asarray(v) for k, v in doc.items()})
     else:
-        import scipy.io
-
         scipy.io.savemat(path, {k: np.array(v, dtype=object) if isinstance(v, list) else v
                                 for k, v in doc.items()})
 
 
 def _eig(args) -> None:
-    from fsw_sas.eigen import eigen_table, format_table
-
     model = "rigid" if args.rigid else "flexible"
     for v in args.velocity:
         plant = linearize(v, flexible=not args.rigid)
@@ -135,6 +133,7 @@ def _locus(args) -> None:
                        f"{str(args.output)!r}", status=2)
     if args.v_to <= args.v_from:
         raise CliError("fsw-model: error: --to must be greater than --from", status=2)
+    # Imported here: matplotlib is needed (and slow to import) only for this command.
     from fsw_sas.locus_figure import open_loop_locus_figure
 
     fig = open_loop_locus_figure(args.v_from, args.v_to, args.points, flexible=not args.rigid)

@@ -3,6 +3,7 @@
 For an eigenvalue lambda (1/s): natural frequency w_n = |lambda| (rad/s), damping ratio
 zeta = -Re(lambda) / |lambda| (1 for a stable real root, -1 for an unstable one), time
 constant tau = -1 / Re(lambda) (s; negative for an unstable root, inf on the imaginary axis).
+A root at the origin gets zeta = -1, as in MATLAB.
 
 Modes are labelled from unit-length eigenvectors by which group of states carries the largest
 share of the eigenvector (the Euclidean norm of its components in that group, in the model's

@@ -115,10 +115,14 @@ class GainSchedule:
         flexible = doc.get("flexible", False)
         if not isinstance(flexible, bool):
             raise ScheduleFileError(f"{path}: field 'flexible' must be true or false")
+        weights = {name: reader.number(name) for name in ("rho", "gamma", "beta", "tau_n")}
+        for name, value in weights.items():
+            if value < 0.0 or (value == 0.0 and name in ("rho", "tau_n")):
+                raise ScheduleFileError(f"{path}: field {name!r} must be "
+                                        f"{'> 0' if name in ('rho', 'tau_n') else '>= 0'}, "
+                                        f"got {value!r}")
         return cls(velocities=v, G_y=G_y, G_thetac=G_c, surfaces=surfaces, outputs=outputs,
-                   rho=reader.number("rho"), gamma=reader.number("gamma"),
-                   beta=reader.number("beta"), tau_n=reader.number("tau_n"),
-                   flexible=flexible)
+                   flexible=flexible, **weights)
 
 
 class _Fields:

@@ -11,7 +11,12 @@ from fsw_plant.model import linearize, linearize_batch
 from fsw_sas.eigen import MODE_LABELS, damp, eigen_table, format_table, label_modes
 from fsw_sas.implementation import output_feedback_law, output_feedback_loop, state_feedback_loop
 from fsw_sas.locus import track_branches, velocity_locus
-from fsw_sas.modal import modal_matrices, modal_measures, selection
+from fsw_sas.modal import (
+    modal_matrices,
+    modal_measures,
+    modal_measures_over_velocity,
+    selection,
+)
 from fsw_sas.responses import free_response, gust_response
 from fsw_sas.rms import rms_activity, stick_augmented
 from fsw_sas.synthesis import synthesize
@@ -116,6 +121,9 @@ def test_modal_measures_over_velocity_follow_the_branches():
     m = modal_measures(A, B[:, :, :2], E, inputs=("flaperon", "canard"), outputs=("q",))
     assert m.controllability.shape == (50, 6, 2) and m.observability.shape == (50, 6, 1)
     np.testing.assert_allclose(m.eigenvalues, velocity_locus(A, v))
+    from_callable = modal_measures_over_velocity(lambda x: linearize(x).A, B[0, :, :2], E, v,
+                                                 inputs=m.inputs, outputs=m.outputs)
+    np.testing.assert_allclose(from_callable.eigenvalues, m.eigenvalues, rtol=1e-12)
     k = 17
     single = modal_measures(A[k], B[k, :, :2], E, inputs=m.inputs, outputs=m.outputs)
     for j, lam in enumerate(m.eigenvalues[k]):

@@ -70,6 +70,8 @@ def _edit(path, **changes):
 @pytest.mark.parametrize("changes, field", [
     ({"rho": "25"}, "rho"),
     ({"rho": True}, "rho"),
+    ({"rho": 0.0}, "rho"),
+    ({"beta": -1.0}, "beta"),
     ({"tau_n": None}, "tau_n"),
     ({"G_y": [[[1.0]]]}, "G_y"),
     ({"G_thetac": [[1.0, "x"]]}, "G_thetac"),
