@@ -8,7 +8,8 @@ is found from the stable invariant subspace of the Hamiltonian H = [[A, -B R^-1 
 [-Q, -A^T]] (one stacked np.linalg.eig call; the n eigenvectors with Re(lambda) < 0 span
 [U1; U2] and X = U2 U1^-1), then polished by Newton-Kleinman steps: with K = R^-1 B^T X and
 A_k = A - B K, the next X solves the Lyapunov equation A_k^T X + X A_k = -(Q + K^T R K),
-here by stacked Kronecker-product linear solves (n^2 unknowns; meant for small n, <= ~10).
+here through the stacked eigen-decomposition of A_k (a Kronecker-product solve with n^2
+unknowns where its eigenvectors are ill-conditioned; meant for small n, <= ~10).
 The steps are taken in defect-correction form, X <- X + D with A_k^T D + D A_k = -Res(X),
 which is Newton's step exactly but keeps the small correction accurate. One step brings the
 relative residual of well-conditioned problems to ~1e-15; on ill-conditioned ones (a nearly
@@ -41,6 +42,28 @@ def lyapunov_batch(A: np.ndarray, W: np.ndarray) -> np.ndarray:
     x = np.linalg.solve(L.reshape(N, n * n, n * n), -W.reshape(N, n * n, 1))
     X = x.reshape(N, n, n)
     return 0.5 * (X + np.swapaxes(X, 1, 2))
+
+
+def lyapunov_batch_modal(A: np.ndarray, W: np.ndarray,
+                         max_condition: float = 1e6) -> np.ndarray:
+    """As ``lyapunov_batch``, through the eigen-decomposition A = V diag(lambda) V^-1.
+
+    With Y = V^T X V the equation becomes diagonal: Y_ij = -(V^T W V)_ij / (lambda_i +
+    lambda_j), and X = V^-T Y V^-1. Problems whose eigenvector matrix is worse conditioned
+    than ``max_condition`` (Frobenius estimate) are solved by ``lyapunov_batch`` instead.
+    Cheaper than the Kronecker form; its accuracy degrades with the conditioning of V.
+    """
+    lam, V = np.linalg.eig(A)
+    Vinv = np.linalg.inv(V)
+    Vt, Vinv_t = np.swapaxes(V, 1, 2), np.swapaxes(Vinv, 1, 2)
+    Y = -(Vt @ W @ V) / (lam[:, :, None] + lam[:, None, :])
+    X = (Vinv_t @ Y @ Vinv).real
+    X = 0.5 * (X + np.swapaxes(X, 1, 2))
+    cond = np.linalg.norm(V, axis=(1, 2)) * np.linalg.norm(Vinv, axis=(1, 2))
+    poor = ~(cond <= max_condition)
+    if poor.any():
+        X[poor] = lyapunov_batch(A[poor], W[poor])
+    return X
 
 
 def care_residual(A, B, Q, R, X) -> np.ndarray:
@@ -82,16 +105,21 @@ def care_batch(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, *,
     idx = np.argsort(lam.real, axis=1)[:, :n]
     U = np.take_along_axis(V, idx[:, None, :], axis=2)
     U1, U2 = U[:, :n], U[:, n:]
-    bad |= ~(np.linalg.cond(U1) < 1e12)
     # Problems without a solution get a harmless stand-in so that the stacked solves run.
     U1[bad], U2[bad] = np.eye(n), 0.0
-    X = np.swapaxes(np.linalg.solve(np.swapaxes(U1, 1, 2), np.swapaxes(U2, 1, 2)), 1, 2).real
+    try:
+        X = np.linalg.solve(np.swapaxes(U1, 1, 2), np.swapaxes(U2, 1, 2))
+    except np.linalg.LinAlgError:
+        bad |= ~(np.linalg.cond(U1) < 1e12)
+        U1[bad], U2[bad] = np.eye(n), 0.0
+        X = np.linalg.solve(np.swapaxes(U1, 1, 2), np.swapaxes(U2, 1, 2))
+    X = np.swapaxes(X, 1, 2).real
     X = 0.5 * (X + np.swapaxes(X, 1, 2))
     At = np.swapaxes(A, 1, 2)
     for _ in range(newton_steps):
         closed = np.where(bad[:, None, None], -np.eye(n), A - S @ X)
         residual = np.where(bad[:, None, None], 0.0, At @ X + X @ A - X @ S @ X + Q)
-        X = X + lyapunov_batch(closed, residual)
+        X = X + lyapunov_batch_modal(closed, residual)
     closed = np.linalg.eigvals(A - S @ X)
     bad |= (closed.real.max(axis=1) >= 0.0) | ~np.isfinite(X).all(axis=(1, 2))
     if bad.any():

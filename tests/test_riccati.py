@@ -7,7 +7,13 @@ import pytest
 import scipy.linalg
 
 from fsw_plant.model import linearize, linearize_batch
-from fsw_sas.riccati import RiccatiError, care_batch, care_residual, lyapunov_batch
+from fsw_sas.riccati import (
+    RiccatiError,
+    care_batch,
+    care_residual,
+    lyapunov_batch,
+    lyapunov_batch_modal,
+)
 from fsw_sas.synthesis import augmented_problem, riccati_residual, synthesize
 
 
@@ -52,10 +58,11 @@ def test_lyapunov_batch_equals_scipy():
     A = rng.standard_normal((10, 4, 4)) - 4.0 * np.eye(4)
     W = rng.standard_normal((10, 4, 4))
     W = W + np.swapaxes(W, 1, 2)
-    X = lyapunov_batch(A, W)
-    for k in range(10):
-        np.testing.assert_allclose(X[k], scipy.linalg.solve_continuous_lyapunov(A[k].T, -W[k]),
-                                   rtol=1e-10, atol=1e-12)
+    for X in (lyapunov_batch(A, W), lyapunov_batch_modal(A, W),
+              lyapunov_batch_modal(A, W, max_condition=0.0)):
+        for k in range(10):
+            ref = scipy.linalg.solve_continuous_lyapunov(A[k].T, -W[k])
+            np.testing.assert_allclose(X[k], ref, rtol=1e-10, atol=1e-12)
 
 
 def test_unstabilizable_problem_is_reported_by_index():
