@@ -20,7 +20,7 @@ from fsw_plant.model import INPUTS, state_names
 from fsw_sas.implementation import output_feedback_law
 from fsw_sas.locus import velocity_locus
 from fsw_sas.modal import modal_measures_over_velocity, selection
-from fsw_sas.responses import GustResponse, free_response
+from fsw_sas.responses import sharp_gust_response
 
 #: Velocity grid of the loci, ft/s.
 LOCUS_VELOCITIES = np.linspace(500.0, 2000.0, 151)
@@ -43,20 +43,6 @@ def closed_loop_matrices(velocities: np.ndarray, flexible: bool, gain: np.ndarra
     Cy, Dy = C[:, :4], D[:, :4][:, :, cols]
     loop = np.eye(len(surfaces)) - gain @ Dy
     return A + Bs @ np.linalg.solve(loop, gain @ Cy)
-
-
-def sharp_gust_response(loop, velocity: float, t_final: float = 3.0,
-                        dt: float = 0.001) -> GustResponse:
-    """Free response to the paper's sharp 8.73 ft/s vertical gust, as its initial-condition
-    equivalent: the angle of attack starts at 8.73/U rad (0.5 deg at 1000 ft/s), every other
-    state at 0. (An impulse through the gust input would also pass through the n_z
-    measurement's feedthrough and kick the surfaces impulsively, which no actuator does.)"""
-    states = tuple(loop.state_labels)
-    x0 = np.zeros(len(states))
-    x0[states.index("alpha")] = paper.GUST_VELOCITY / velocity
-    steps = round(t_final / dt)
-    return GustResponse(time=dt * np.arange(steps + 1),
-                        states=free_response(loop.A, x0, dt, steps), names=states)
 
 
 def plot_locus(ax, velocities: np.ndarray, branches: np.ndarray, title: str) -> None:

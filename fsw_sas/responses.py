@@ -1,13 +1,19 @@
 """Closed-loop responses to the paper's sharp vertical gust (Figs. 4, 5, 12, 13).
 
-The paper's "impulsive 8.73 ft/s gust" is modelled as a Dirac impulse in the gust input
-(ft/s, positive up) of area ``amplitude * duration`` (ft; by default 8.73 ft/s over 1 s).
-For x_dot = A x + b_w w, such an impulse at t = 0 is exactly the initial condition
-x(0+) = b_w * area followed by the free response, which is what is computed, with the exact
-transition matrix expm(A dt) on a uniform time grid. (A one-sample impulse through
-control.forced_response would be interpolated linearly and give half the response.) The
-Dirac part of any direct feedthrough of the gust into the outputs is not represented; the
-returned signals are states, which have none.
+``sharp_gust_response`` is the paper's case: a sharp-edged gust, the aircraft entering air
+that rises at 8.73 ft/s. Relative to that air only the angle of attack changes, so the
+response is the free response from alpha(0) = 8.73/U (alpha relative to the air). Through the
+model's gust input it is a step of 8.73 ft/s; for any output-feedback loop on the inertial
+measurements (u0, n_z, theta, q, Z_T, Z_T_dot) the step gives the same q within 0.5 % (the
+only difference is the lift-tilt term g/U alpha of the u0 row; tested).
+
+``gust_response`` is an impulse of gust velocity of area ``amplitude * duration`` (ft):
+for x_dot = A x + b_w w an impulse at t = 0 is exactly the initial condition x(0+) = b_w area
+followed by the free response. (A one-sample impulse through control.forced_response would be
+interpolated linearly and give half the response.) The Dirac part of any direct feedthrough of
+the gust into the outputs is not represented; the returned signals are states.
+
+Both use the exact transition matrix expm(A dt) on a uniform time grid.
 """
 
 from __future__ import annotations
@@ -60,6 +66,26 @@ def free_response(A: np.ndarray, x0: np.ndarray, dt: float, steps: int) -> np.nd
     for k in range(steps):
         x[k + 1] = phi @ x[k]
     return x
+
+
+def sharp_gust_response(loop: control.StateSpace, velocity: float, *,
+                        amplitude: float = GUST_FT_S, t_final: float = 3.0,
+                        dt: float = 0.001) -> GustResponse:
+    """Response of ``loop`` to the paper's sharp-edged gust of ``amplitude`` ft/s (up) at
+    ``velocity`` ft/s, relative to the rising air: the free response from
+    alpha(0) = amplitude / velocity rad, every other state 0.
+
+    A step gust w through the gust input gives the same q, theta, n_z and elastic states, and
+    a kinematic alpha smaller by w / U (the air-relative alpha is the one returned here).
+    """
+    if not np.isfinite(velocity) or velocity <= 0.0:
+        raise ValueError(f"velocity must be positive and finite (ft/s), got {velocity!r}")
+    states = tuple(loop.state_labels)
+    x0 = np.zeros(len(states))
+    x0[states.index("alpha")] = amplitude / velocity
+    steps = round(t_final / dt)
+    return GustResponse(time=dt * np.arange(steps + 1),
+                        states=free_response(loop.A, x0, dt, steps), names=states)
 
 
 def gust_response(loop: control.StateSpace, *, amplitude: float = GUST_FT_S,

@@ -8,6 +8,7 @@ machine do not cross-talk) and LOCALHOST discovery. Tests that need rclpy create
 from __future__ import annotations
 
 import os
+import sys
 
 import pytest
 
@@ -16,6 +17,8 @@ _DOMAIN = 1 + os.getpid() % 200
 os.environ["ROS_DOMAIN_ID"] = str(_DOMAIN)
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.pop("ROS_LOCALHOST_ONLY", None)
+# The project installs its ament index into the interpreter's prefix (the venv).
+os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
 
 
 @pytest.fixture
