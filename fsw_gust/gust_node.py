@@ -8,11 +8,18 @@ Publishes
     ``twist.angular.y`` = commanded pitch rate, rad/s, positive nose-up; the rest 0.
     ``/diagnostics`` (diagnostic_msgs/DiagnosticArray) every ``diagnostics_period`` s (wall time).
 
-Lockstep (default): the plant is the clock master. For every ``/fsw/state``
-(sensor_msgs/JointState) message received, the node publishes exactly one gust and one command
+Lockstep (default): the plant is the clock master. For every accepted ``/fsw/state``
+(sensor_msgs/JointState) message, the node publishes exactly one gust and one command
 message, both stamped with that state's ``header.stamp`` and computed for that time
 (``fsw_gust.signals``). The output depends only on the parameters and the stamp, so a run is
 deterministic and the plant can wait for the samples of step k before it integrates.
+
+Bad input (``fsw_gust.sample_checks``): a state with NaN or infinite values, arrays that do not
+match ``name``, a non-normalized or negative stamp, a stamp more than ``past_tolerance`` s
+before the last accepted one, or more than ``future_horizon`` s after it (after time 0 before
+the first), is rejected: nothing is published, the node's state is unchanged, the rejection is
+counted by kind and reported in ``/diagnostics`` (level WARN with the reason, in the first
+report after it). A repeat of the last accepted stamp is served again (same numbers).
 
 Realtime (``realtime:=true``): the node uses ``/clock`` (``use_sim_time`` is switched on) and
 publishes one sample pair per ``dt`` of ROS time from a timer, stamped with the timer's time.
@@ -48,6 +55,7 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.time import Time
 from sensor_msgs.msg import JointState
 
+from fsw_gust.sample_checks import KINDS, Rejection, StampPolicy, check_joint_state, format_ns
 from fsw_gust.signals import COMMAND_TYPES, GUST_TYPES, SignalConfig, SignalSource, validate
 
 NODE_NAME = "fsw_gust"
@@ -110,6 +118,22 @@ PARAMETERS: dict[str, ParameterSpec] = {
     "diagnostics_period": ParameterSpec(
         "period of /diagnostics, s (wall time)", (0.05, 60.0), read_only=True
     ),
+    "past_tolerance": ParameterSpec(
+        "accept /fsw/state stamps up to this far before the last accepted one, s "
+        "(0: only a repeat of the last stamp)",
+        (0.0, 1.0e6),
+    ),
+    "future_horizon": ParameterSpec(
+        "reject /fsw/state stamps more than this far after the last accepted one, s (>= dt)",
+        (1.0e-4, 1.0e6),
+    ),
+}
+#: Defaults of the parameters that are not signal parameters (``SignalConfig``).
+NODE_DEFAULTS: dict[str, object] = {
+    "realtime": False,
+    "diagnostics_period": 1.0,
+    "past_tolerance": 0.0,
+    "future_horizon": 1.0,
 }
 
 
@@ -134,18 +158,23 @@ class GustNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__(NODE_NAME, **kwargs)
         defaults = {name: getattr(SignalConfig(), name) for name in SignalConfig.field_names()}
-        defaults.update(realtime=False, diagnostics_period=1.0)
+        defaults.update(NODE_DEFAULTS)
         for name, spec in PARAMETERS.items():
             self.declare_parameter(name, defaults[name], _descriptor(name, spec, defaults[name]))
         config = self._current_config()
-        problems = validate(config)
+        problems = validate(config) + self._policy_problems({})
         if problems:
             raise ValueError("invalid parameters: " + "; ".join(problems))
         self._source = SignalSource(config)
+        self._policy = self._current_policy()
         self._published = 0
         self._rejected = 0
         self._last_rejection = ""
-        self._last_stamp: Time | None = None
+        self._last_ns: int | None = None
+        self._repeated_samples = 0
+        self._sample_rejections = dict.fromkeys(KINDS, 0)
+        self._rejected_since_report = 0
+        self._last_sample_rejection = ""
 
         self._gust_pub = self.create_publisher(Vector3Stamped, GUST_TOPIC, LOCKSTEP_QOS)
         self._command_pub = self.create_publisher(TwistStamped, COMMAND_TOPIC, LOCKSTEP_QOS)
@@ -172,10 +201,27 @@ class GustNode(Node):
             **{name: self.get_parameter(name).value for name in SignalConfig.field_names()}
         )
 
+    def _current_policy(self) -> StampPolicy:
+        return StampPolicy.from_seconds(
+            float(self.get_parameter("past_tolerance").value),
+            float(self.get_parameter("future_horizon").value),
+        )
+
+    def _policy_problems(self, changes: dict[str, object]) -> list[str]:
+        """What is wrong with the stamp policy after ``changes`` (name -> value)."""
+        def value(name: str) -> object:
+            return changes[name] if name in changes else self.get_parameter(name).value
+
+        horizon, dt = value("future_horizon"), value("dt")
+        if horizon < dt:
+            return [f"future_horizon {horizon} s is shorter than one sample dt {dt} s"]
+        return []
+
     def _check_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
         names = SignalConfig.field_names()
         changes = {p.name: p.value for p in parameters if p.name in names}
         problems = validate(replace(self._current_config(), **changes))
+        problems += self._policy_problems({p.name: p.value for p in parameters})
         if problems:
             self._rejected += 1
             self._last_rejection = "; ".join(problems)
@@ -186,11 +232,12 @@ class GustNode(Node):
     def _apply_parameters(self, parameters: list[Parameter]) -> None:
         if any(p.name in SignalConfig.field_names() for p in parameters):
             self._source = SignalSource(self._current_config())
+        if any(p.name in ("past_tolerance", "future_horizon") for p in parameters):
+            self._policy = self._current_policy()
 
-    def _publish(self, stamp: Time) -> None:
-        t = stamp.nanoseconds * 1e-9
-        gust, command = self._source.sample(t)
-        header_stamp = stamp.to_msg()
+    def _publish(self, t_ns: int) -> None:
+        gust, command = self._source.sample(t_ns * 1e-9)
+        header_stamp = Time(nanoseconds=t_ns).to_msg()
         gust_msg = Vector3Stamped()
         gust_msg.header.stamp = header_stamp
         gust_msg.header.frame_id = GUST_FRAME
@@ -202,26 +249,54 @@ class GustNode(Node):
         self._gust_pub.publish(gust_msg)
         self._command_pub.publish(command_msg)
         self._published += 1
-        self._last_stamp = stamp
+        self._last_ns = t_ns
 
     def _on_state(self, state: JointState) -> None:
-        self._publish(Time.from_msg(state.header.stamp))
+        verdict = check_joint_state(state, self._last_ns, self._policy)
+        if isinstance(verdict, Rejection):
+            self._reject_sample(verdict)
+            return
+        t_ns, kind = verdict
+        if kind == "repeat":
+            self._repeated_samples += 1
+        self._publish(t_ns)
+
+    def _reject_sample(self, rejection: Rejection) -> None:
+        self._sample_rejections[rejection.kind] += 1
+        self._rejected_since_report += 1
+        self._last_sample_rejection = f"{rejection.kind}: {rejection.reason}"
+        self.get_logger().warning(
+            f"rejected /fsw/state sample: {self._last_sample_rejection}",
+            throttle_duration_sec=1.0,
+        )
 
     def _on_timer(self) -> None:
         now = self.get_clock().now()
         if now.nanoseconds > 0:
-            self._publish(now)
+            self._publish(now.nanoseconds)
+
+    @property
+    def rejected_samples(self) -> dict[str, int]:
+        """Rejected /fsw/state samples so far, by kind (``sample_checks.KINDS``)."""
+        return dict(self._sample_rejections)
 
     def diagnostic_status(self) -> DiagnosticStatus:
-        """Current health: mode, signal types, samples published, rejected parameter changes."""
+        """Current health: mode, signal types, samples published, rejected parameter changes
+        and rejected /fsw/state samples (WARN if any arrived since the last report)."""
         c = self._source.config
         level = DiagnosticStatus.OK
-        if self._published == 0:
+        if self._rejected_since_report:
+            level = DiagnosticStatus.WARN
+            message = (
+                f"rejected {self._rejected_since_report} /fsw/state samples since the last "
+                f"report; last: {self._last_sample_rejection}"
+            )
+        elif self._published == 0:
             level = DiagnosticStatus.WARN
             message = "waiting for /clock" if self.realtime else "waiting for /fsw/state"
         else:
             message = f"{self._published} samples published"
-        last = "" if self._last_stamp is None else f"{self._last_stamp.nanoseconds * 1e-9:.6f}"
+        last = "" if self._last_ns is None else format_ns(self._last_ns)
         values = {
             "mode": "realtime" if self.realtime else "lockstep",
             "gust_type": c.gust_type,
@@ -231,6 +306,10 @@ class GustNode(Node):
             "last_sample_time_s": last,
             "rejected_parameter_changes": str(self._rejected),
             "last_rejection": self._last_rejection,
+            "repeated_samples": str(self._repeated_samples),
+            "rejected_samples": str(sum(self._sample_rejections.values())),
+            **{f"rejected_samples_{k}": str(n) for k, n in self._sample_rejections.items()},
+            "last_sample_rejection": self._last_sample_rejection,
         }
         return DiagnosticStatus(
             level=level,
@@ -245,6 +324,7 @@ class GustNode(Node):
         array.header.stamp = self.get_clock().now().to_msg()
         array.status = [self.diagnostic_status()]
         self._diagnostics_pub.publish(array)
+        self._rejected_since_report = 0
 
 
 def main(args: list[str] | None = None) -> int:

@@ -70,6 +70,9 @@ def state_at(k: int) -> JointState:
 
 def test_lockstep_one_sample_per_state_stamped_and_deterministic(graph):
     gust_node, probe, executor = graph
+    # Stepping back in time is rejected by default (tests/test_gust_bad_input.py); allow it
+    # here to check that going back replays the same numbers.
+    assert gust_node.set_parameters([Parameter("past_tolerance", value=1.0)])[0].successful
     gusts: list[Vector3Stamped] = []
     commands: list[TwistStamped] = []
     probe.create_subscription(Vector3Stamped, "/fsw/gust", gusts.append, QOS)
