@@ -9,23 +9,40 @@ any other type a dotted attribute path such as ``vector.z`` or ``twist.angular.y
 axis is the message's ``header.stamp`` (simulation time) when it has one, else the receive
 time, in seconds.
 
-CLI: ``fsw-bag info BAG`` and ``fsw-bag plot BAG --topic T --field F --output FILE.png``.
+``recover(path)`` rebuilds a bag whose recorder was killed (SIGKILL, crash): it has a storage
+file but no metadata.yaml, and an MCAP file then ends without summary and footer, possibly in
+the middle of a record. The torn tail is cut at the last complete record, a data-end record
+and a footer (no summary) are appended, a sqlite3 file's hot journal is rolled back, and the
+messages are copied through rosbags' writer into an indexed file of the same storage, which
+replaces the original together with a new metadata.yaml.
+
+CLI: ``fsw-bag info BAG``, ``fsw-bag plot BAG --topic T --field F --output FILE.png`` and
+``fsw-bag recover BAG``.
 """
 
 from __future__ import annotations
 
+import os
+import shutil
+import sqlite3
+import struct
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from rosbags.highlevel import AnyReader, AnyReaderError
-from rosbags.rosbag2 import ReaderError
+from rosbags.rosbag2 import Reader, ReaderError, StoragePlugin, Writer, WriterError
 from rosbags.typesys import Stores, get_typestore
 
 from fsw_bringup_scripts.cli import OneLineArgumentParser
 
 JOINT_STATE = "sensor_msgs/msg/JointState"
+#: MCAP magic (file start and end) and the opcodes used by the repair.
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+MCAP_FOOTER, MCAP_DATA_END = 0x02, 0x0F
+#: Storage file suffix -> rosbags storage plugin.
+STORAGE_SUFFIXES = {".mcap": StoragePlugin.MCAP, ".db3": StoragePlugin.SQLITE3}
 
 
 class BagToolError(Exception):
@@ -64,7 +81,10 @@ class BagInfo:
 def _reader(path: str | Path) -> AnyReader:
     path = Path(path)
     if not (path / "metadata.yaml").is_file():
-        raise BagToolError(f"{path} is not a rosbag2 bag (no metadata.yaml)")
+        hint = ""
+        if path.is_dir() and (any(path.glob("*.mcap")) or any(path.glob("*.db3"))):
+            hint = "; if its recorder was killed, run: fsw-bag recover " + str(path)
+        raise BagToolError(f"{path} is not a rosbag2 bag (no metadata.yaml){hint}")
     return AnyReader([path], default_typestore=get_typestore(Stores.ROS2_JAZZY))
 
 
@@ -145,6 +165,108 @@ def plot_field(path: str | Path, topic: str, field: str, output: str | Path) -> 
     return output
 
 
+@dataclass(frozen=True)
+class RecoveryReport:
+    """What ``recover`` did: messages and topics kept, bytes of a torn MCAP tail cut off."""
+
+    path: Path
+    message_count: int
+    topic_count: int
+    dropped_bytes: int
+
+
+def repair_mcap(path: Path) -> int:
+    """Make an MCAP file whose writer died readable; returns the bytes cut off its tail.
+
+    A file that ends with the MCAP magic is left alone (0). Otherwise the records after the
+    header are walked (opcode u8, length u64 LE, body); the file is cut after the last
+    complete one and a data-end record and a footer without summary are appended, so readers
+    fall back to scanning the records.
+    """
+    size = path.stat().st_size
+    with path.open("r+b") as f:
+        if f.read(8) != MCAP_MAGIC:
+            raise BagToolError(f"{path} is not an MCAP file (bad magic)")
+        f.seek(max(8, size - 8))
+        if size >= 8 + 9 + 37 and f.read(8) == MCAP_MAGIC:
+            return 0
+        end = 8
+        while end + 9 <= size:
+            f.seek(end)
+            _, length = struct.unpack("<BQ", f.read(9))
+            if end + 9 + length > size:
+                break
+            end += 9 + length
+        f.truncate(end)
+        f.seek(end)
+        f.write(struct.pack("<BQI", MCAP_DATA_END, 4, 0))
+        f.write(struct.pack("<BQQQI", MCAP_FOOTER, 20, 0, 0, 0))
+        f.write(MCAP_MAGIC)
+    return size - end
+
+
+def rollback_sqlite(path: Path) -> None:
+    """Open a sqlite3 bag read-write once, so sqlite rolls back a hot journal of a killed writer."""
+    connection = sqlite3.connect(path)
+    try:
+        connection.execute("SELECT count(*) FROM messages").fetchone()
+    except sqlite3.DatabaseError as error:
+        raise BagToolError(f"{path}: {error}") from None
+    finally:
+        connection.close()
+
+
+def recover(path: str | Path) -> RecoveryReport:
+    """Rebuild the bag at ``path`` from its storage file (see the module docstring)."""
+    path = Path(path)
+    if (path / "metadata.yaml").is_file():
+        raise BagToolError(f"{path} has a metadata.yaml; nothing to recover")
+    files = [f for f in sorted(path.glob("*")) if f.suffix in STORAGE_SUFFIXES] if (
+        path.is_dir()) else []
+    if len(files) != 1:
+        raise BagToolError(f"{path}: expected one .mcap or .db3 file, found {len(files)}")
+    (storage,) = files
+    plugin = STORAGE_SUFFIXES[storage.suffix]
+    dropped = repair_mcap(storage) if plugin == StoragePlugin.MCAP else 0
+    if plugin == StoragePlugin.SQLITE3:
+        rollback_sqlite(storage)
+    staging = path.parent / f".{path.name}.recovering"
+    shutil.rmtree(staging, ignore_errors=True)
+    rebuilt = staging / path.name
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    count = 0
+    try:
+        with Reader(storage) as reader:
+            writer = Writer(rebuilt, version=9, storage_plugin=plugin)
+            writer.open()
+            try:
+                mapping = {}
+                for c in reader.connections:
+                    if c.msgtype not in typestore.fielddefs:
+                        raise BagToolError(f"{c.topic}: type {c.msgtype} is not a Jazzy type")
+                    mapping[c.id] = writer.add_connection(
+                        c.topic, c.msgtype, typestore=typestore,
+                        serialization_format=c.ext.serialization_format,
+                        offered_qos_profiles=c.ext.offered_qos_profiles,
+                    )
+                for connection, timestamp, data in reader.messages():
+                    writer.write(mapping[connection.id], timestamp, data)
+                    count += 1
+            finally:
+                writer.close()
+            topics = len(mapping)
+        target = path / f"{path.name}{storage.suffix}"  # the name metadata.yaml lists
+        os.replace(rebuilt / target.name, target)
+        if storage != target:
+            storage.unlink()
+        os.replace(rebuilt / "metadata.yaml", path / "metadata.yaml")
+    except (ReaderError, WriterError) as error:
+        raise BagToolError(f"cannot recover {path}: {error}") from None
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    return RecoveryReport(path, count, topics, dropped)
+
+
 def format_info(info: BagInfo) -> str:
     """Human-readable summary of ``info``."""
     width = max([len(t.topic) for t in info.topics] + [5])
@@ -171,10 +293,18 @@ def main(argv: list[str] | None = None) -> int:
     plot_cmd.add_argument("--topic", required=True)
     plot_cmd.add_argument("--field", required=True)
     plot_cmd.add_argument("--output", required=True, help="image file, e.g. alpha.png")
+    recover_cmd = commands.add_parser(
+        "recover", help="rebuild metadata.yaml and the index of a bag whose recorder was killed"
+    )
+    recover_cmd.add_argument("bag")
     args = parser.parse_args(argv)
     try:
         if args.command == "info":
             print(format_info(bag_info(args.bag)))
+        elif args.command == "recover":
+            report = recover(args.bag)
+            print(f"recovered {report.message_count} messages on {report.topic_count} topics "
+                  f"in {report.path} (cut {report.dropped_bytes} bytes of a torn tail)")
         else:
             print(plot_field(args.bag, args.topic, args.field, args.output))
     except (BagToolError, AnyReaderError, ReaderError) as error:

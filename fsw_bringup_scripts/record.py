@@ -12,6 +12,16 @@ does: reliable only if every publisher is reliable, transient-local only if ever
 ``record()`` runs a recorder until a duration passes or SIGINT/SIGTERM arrives, then closes the
 bag (metadata.yaml and the MCAP summary are written on close, so the bag is valid after a
 signal). CLI: ``fsw-record -o BAG [--storage mcap|sqlite3] [--duration S] [--topic T ...]``.
+
+Crash safety: every ``flush_period`` s (default 0.5, steady time) the recorder pushes what it
+has written to the operating system (``flush_storage``): MCAP closes the pending chunk and
+flushes the file, sqlite3 commits. A SIGKILL of the recorder (or any crash that is not the
+machine's) loses at most the last ``flush_period`` s plus the time to write one chunk; the
+bag then lacks metadata.yaml (and an MCAP file its summary and footer), and
+``fsw-bag recover BAG`` rebuilds it from the storage file. MCAP stays the default: it is the
+rosbag2 default on Jazzy, a chunk is a plain append (sqlite3's commit also rewrites index
+pages), and the recovered file is an ordinary indexed MCAP. Data survive a killed process,
+not a power cut (no fsync).
 """
 
 from __future__ import annotations
@@ -27,6 +37,7 @@ from pathlib import Path
 from types import FrameType
 
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -41,6 +52,8 @@ from rosbags.interfaces import (
     QosTime,
 )
 from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
+from rosbags.rosbag2.storage_mcap import McapWriter
+from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
 from rosbags.typesys import Stores, get_typestore
 from rosbags.typesys.store import Typestore
 
@@ -52,6 +65,8 @@ FSW_PREFIX = "/fsw/"
 STORAGE_PLUGINS = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
 #: History depth of the recorder's subscriptions (deep, so bursts are not dropped).
 SUBSCRIPTION_DEPTH = 1000
+#: Default period of pushing written messages to the operating system, s (steady time).
+FLUSH_PERIOD = 0.5
 
 
 def _qos_time(duration) -> QosTime:
@@ -104,8 +119,29 @@ class RecordSummary:
     counts: dict[str, int] = field(default_factory=dict)
 
 
+def flush_storage(writer: Writer) -> None:
+    """Push everything ``writer`` has been given to the operating system.
+
+    MCAP: rosbags keeps up to 1 MiB of messages in an in-memory chunk; the pending chunk is
+    closed (written with its message index) and the file flushed. sqlite3: the open
+    transaction is committed. Relies on the storage classes of rosbags 0.11 (``McapWriter``:
+    ``chunk``, ``close_chunk``, ``bio``; ``Sqlite3Writer``: ``conn``), pinned in pyproject.
+    """
+    storage = writer.storage
+    if isinstance(storage, McapWriter):
+        if storage.chunk.bio.tell():
+            storage.close_chunk()
+        storage.bio.flush()
+    elif isinstance(storage, Sqlite3Writer):
+        storage.conn.commit()
+
+
 class BagRecorder(Node):
-    """Node that writes the selected topics to an open rosbags ``Writer``."""
+    """Node that writes the selected topics to an open rosbags ``Writer``.
+
+    ``flush_period`` (s, steady time, > 0): how often written messages are pushed to the
+    operating system (``flush_storage``), bounding what a SIGKILL loses.
+    """
 
     def __init__(
         self,
@@ -114,9 +150,12 @@ class BagRecorder(Node):
         typestore: Typestore | None = None,
         extra_topics: Iterable[str] = (),
         discovery_period: float = 0.1,
+        flush_period: float = FLUSH_PERIOD,
         node_name: str = "fsw_recorder",
         **kwargs,
     ) -> None:
+        if not flush_period > 0.0:
+            raise ValueError(f"flush_period must be positive, got {flush_period}")
         super().__init__(node_name, start_parameter_services=False, **kwargs)
         self.writer = writer
         self.typestore = typestore or get_typestore(Stores.ROS2_JAZZY)
@@ -124,8 +163,18 @@ class BagRecorder(Node):
         self.connections: dict[str, Connection | None] = {}
         self.counts: dict[str, int] = {}
         self._recorder_subscriptions: list = []
+        self.flush_period = flush_period
+        self._last_flush = time.monotonic()
         self._discover()
         self._discovery_timer = self.create_timer(discovery_period, self._discover)
+        self._flush_timer = self.create_timer(
+            flush_period, self.flush, clock=Clock(clock_type=ClockType.STEADY_TIME)
+        )
+
+    def flush(self) -> None:
+        """Push what has been written to the operating system now (see ``flush_storage``)."""
+        flush_storage(self.writer)
+        self._last_flush = time.monotonic()
 
     def _discover(self) -> None:
         for topic, types in self.get_topic_names_and_types():
@@ -155,6 +204,8 @@ class BagRecorder(Node):
         def write(data: bytes, connection=connection, topic=topic) -> None:
             self.writer.write(connection, self.get_clock().now().nanoseconds, data)
             self.counts[topic] += 1
+            if time.monotonic() - self._last_flush >= self.flush_period:
+                self.flush()
 
         self._recorder_subscriptions.append(
             self.create_subscription(
@@ -166,6 +217,7 @@ class BagRecorder(Node):
     def stop(self) -> None:
         """Stop recording: destroy the timer and subscriptions (the caller closes the bag)."""
         self.destroy_timer(self._discovery_timer)
+        self.destroy_timer(self._flush_timer)
         for subscription in self._recorder_subscriptions:
             self.destroy_subscription(subscription)
         self._recorder_subscriptions.clear()
@@ -194,6 +246,7 @@ def record(
     duration: float | None = None,
     extra_topics: Iterable[str] = (),
     should_stop: Callable[[], bool] | None = None,
+    flush_period: float = FLUSH_PERIOD,
     context=None,
 ) -> RecordSummary:
     """Record to a new bag at ``path`` until ``duration`` s (wall) pass or ``should_stop()``.
@@ -206,7 +259,9 @@ def record(
     executor = SingleThreadedExecutor(context=context)
     recorder = None
     try:
-        recorder = BagRecorder(writer, extra_topics=extra_topics, context=context)
+        recorder = BagRecorder(
+            writer, extra_topics=extra_topics, flush_period=flush_period, context=context
+        )
         executor.add_node(recorder)
         deadline = None if duration is None else time.monotonic() + duration
         while context_ok(context) and not (should_stop and should_stop()):
@@ -238,6 +293,10 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--storage", choices=sorted(STORAGE_PLUGINS), default="mcap")
     parser.add_argument("--duration", type=float, help="stop after this many seconds")
     parser.add_argument(
+        "--flush-period", type=float, default=FLUSH_PERIOD,
+        help=f"push written messages to disk every this many seconds (default {FLUSH_PERIOD})",
+    )
+    parser.add_argument(
         "--topic", action="append", default=[], help="extra topic to record (repeatable)"
     )
     argv = list(argv or [])
@@ -245,6 +304,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     args = parser.parse_args(argv[:split])
     if args.duration is not None and not args.duration > 0:
         parser.error(f"--duration must be positive, got {args.duration}")
+    if not args.flush_period > 0:
+        parser.error(f"--flush-period must be positive, got {args.flush_period}")
     if Path(args.output).exists():
         parser.error(f"bag path {args.output} exists already; not overwriting")
     args.ros_args = argv[split:]
@@ -270,6 +331,7 @@ def main(argv: list[str] | None = None) -> int:
             duration=args.duration,
             extra_topics=args.topic,
             should_stop=lambda: stop,
+            flush_period=args.flush_period,
         )
     except (WriterError, OSError) as error:
         print(f"fsw-record: error: {error}", file=sys.stderr)
