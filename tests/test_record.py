@@ -26,6 +26,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
+from ros_helpers import stop_and_time
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 from rosgraph_msgs.msg import Clock
@@ -279,9 +280,10 @@ def test_fsw_record_cli_stops_cleanly_on_signal(ros_context, tmp_path, signum):
             plant.publish(k)
             spin_until(executor, lambda: False, 0.01)
         spin_until(executor, lambda: False, 0.5)
-        proc.send_signal(signum)
+        rc, elapsed = stop_and_time(proc, signum)
         out, err = proc.communicate(timeout=10)
-        assert proc.returncode == 0, err
+        assert rc == 0, err
+        assert elapsed < 2.0, f"fsw-record took {elapsed:.2f} s to exit"
         assert "Traceback" not in err
         assert out.startswith("wrote ") and str(bag) in out
     finally:
