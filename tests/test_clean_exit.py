@@ -86,13 +86,18 @@ def test_exit_within_two_seconds_under_load(ros_context, tmp_path, program, sign
         finally:
             executor.shutdown(timeout_sec=1.0)
             node.destroy_node()
+    recorded = ""
+    if rc == 0 and program == "recorder":
+        # A flood outruns the publisher's KEEP_LAST history (depth 100): some samples may be
+        # overwritten before the recorder gets them, so the bag holds at most what was sent.
+        counts = {t.topic: t.count for t in bag_info(bag).topics}
+        recorded = f"; bag holds {counts['/fsw/state']} of {peer.k} /fsw/state sent"
+        assert 0 < counts["/fsw/state"] <= peer.k
+        assert out.startswith("wrote ")
     with capsys.disabled():
         print(f"\n{program} {signum.name}: {rate:.0f} steps/s from the peer, exit code {rc} "
-              f"after {elapsed * 1e3:.0f} ms ({peer.k - sent_before} steps sent meanwhile)")
+              f"after {elapsed * 1e3:.0f} ms ({peer.k - sent_before} steps sent meanwhile)"
+              f"{recorded}")
     assert rc == 0, err
     assert elapsed < 2.0
     assert "Traceback" not in err
-    if program == "recorder":
-        assert out.startswith("wrote ")
-        counts = {t.topic: t.count for t in bag_info(bag).topics}
-        assert sent_before <= counts["/fsw/state"] <= peer.k
