@@ -238,15 +238,21 @@ def make_all(out: Path, tables: dict, progress: Callable[[str], object] = print)
                         np.max(bend_q) < 0.1 and np.min(bend_z) > 0.9,
                         f"bending mode in q: max {np.max(bend_q):.3f}; in Z_T_dot: min "
                         f"{np.min(bend_z):.3f} over {V[0]:.0f}-{V[-1]:.0f} ft/s"))
-    real_z = np.maximum(obs_z["real stable"], obs_z["real unstable"])
     threshold = 0.5
-    above = V[real_z > threshold]
-    v_sig = float(above[0]) if len(above) else None
-    claims.append(claim("Fig. 8", "above about 1100-1200 ft/s the real modes contribute "
-                        "significantly to bending (observability in Z_T_dot > 0.5)",
-                        v_sig is not None and 1000.0 <= v_sig <= 1300.0,
-                        f"real-mode observability in Z_T_dot first exceeds {threshold} at "
-                        f"{_v(v_sig)}; {real_z[0]:.2f} at 500 ft/s, {real_z[-1]:.2f} at 2000"))
+
+    def first_above(curve: np.ndarray) -> float | None:
+        above = V[curve > threshold]
+        return float(above[0]) if len(above) else None
+
+    both = np.minimum(obs_z["real stable"], obs_z["real unstable"])
+    v_both = first_above(both)
+    claims.append(claim("Fig. 8", "above about 1100-1200 ft/s the real modes (both of them) "
+                        "contribute significantly to bending: observability in Z_T_dot > 0.5",
+                        v_both is not None and 1000.0 <= v_both <= 1300.0,
+                        f"both real modes exceed {threshold} from {_v(v_both)} (real stable "
+                        f"from {_v(first_above(obs_z['real stable']))}, real unstable from "
+                        f"{_v(first_above(obs_z['real unstable']))}); at 500 ft/s "
+                        f"{both[0]:.2f}"))
     kd9 = {name: float(curve[kd]) for name, curve in ctrl_c.items()}
     claims.append(claim("Fig. 9", "all modes, bending included, are highly controllable by "
                         "the canard",

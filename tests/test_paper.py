@@ -105,8 +105,9 @@ def test_fsw_paper_writes_report_tables_and_figures(paper_dir):
         assert title in report
 
 
-HOLDING_CLAIMS = ["Fig. 1", "Fig. 3 vs 2", "Fig. 6 vs 3", "Fig. 7-8", "Fig. 9", "Fig. 11 vs 6",
-                  "Fig. 11 vs 2", "Fig. 12 vs 4", "Fig. 14", "Table 4 (signs)", "Table 6"]
+HOLDING_CLAIMS = ["Fig. 1", "Fig. 3 vs 2", "Fig. 6 vs 3", "Fig. 7-8", "Fig. 8", "Fig. 9",
+                  "Fig. 11 vs 6", "Fig. 11 vs 2", "Fig. 12 vs 4", "Fig. 14", "Table 4 (signs)",
+                  "Table 6"]
 
 
 @pytest.mark.parametrize("figure", HOLDING_CLAIMS)
