@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -110,8 +111,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--duration", type=float, default=3.0, help="s")
     p.add_argument("--dt", type=float, default=0.001, help="s")
     p.add_argument("--executor", choices=("events", "single"), default="events")
-    p.add_argument("--png", default="fsw_demo_fig12.png")
+    p.add_argument("--output", default=".", help="directory for fsw_demo_fig12.png")
     args = p.parse_args(argv)
+    out = Path(args.output)
+    out.mkdir(parents=True, exist_ok=True)
+    png = out / "fsw_demo_fig12.png"
     gains = design_gain_set(1000.0, flexible=True)
     print(f"gains: {gains.description}; measurements {', '.join(gains.measurements)}")
     start = time.monotonic()
@@ -122,8 +126,8 @@ def main(argv: list[str] | None = None) -> int:
           f"({(len(rec.t) - 1) / wall:.0f} steps/s incl. start-up)")
     for key, value in values.items():
         print(f"  {key:45s} {value:.6g}")
-    plot(rec, cont, args.png, 1000.0)
-    print(f"figure: {args.png}")
+    plot(rec, cont, str(png), 1000.0)
+    print(f"figure: {png}")
     return 0
 
 
