@@ -10,8 +10,8 @@ SetParametersAtomically through the reload service.
 
 With the flexible design-point gains the *sampled* loop at 1400 ft/s diverges although the
 continuous loop is stable: the SAS removes the canard's feedthrough into n_z with the 1000 ft/s
-model, and the mismatch left at 1400 ft/s closes a one-sample loop of gain about -1.5
-(fsw_sas.sampled_data); the rigid design's is about -0.84. The run then stops with the
+model, and the mismatch left at 1400 ft/s closes a one-sample loop of gain about -1.4
+(fsw_sas.sampled_data); the rigid design's is about -0.8. The run then stops with the
 plant's lockstep timeout (the SAS refuses non-finite measurements).
 """
 

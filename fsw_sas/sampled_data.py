@@ -8,7 +8,7 @@ still held from the previous step; the SAS answers ``u_k`` from ``y_k``; the pla
 The continuous law ``u = G_y y + G_c theta_c`` with ``y = C x + D_s u + ...`` is an algebraic
 loop. Sampled naively (``u_k = G_y y_k``) the feedthrough acts one sample late and gives the
 recursion ``u_k = G_y D_s u_{k-1} + ...``, which diverges at the Nyquist frequency whenever
-the spectral radius of ``G_y D_s`` exceeds 1: it is about 5 for the paper's rigid design
+the spectral radius of ``G_y D_s`` exceeds 1: it is about 4 for the paper's rigid design
 (n_z sees the canard directly) and about 3 for the flexible design, at any dt. The SAS
 therefore removes the held-surface feedthrough with its design model ``D_m`` and solves the
 loop for the new command, ``u_k = G_y (y_k - D_m u_{k-1} + D_m u_k) + G_c theta_c``:
