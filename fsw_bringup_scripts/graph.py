@@ -115,10 +115,6 @@ class Probe(Node):
         self.surfaces[stamp_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)] = from_si(
             msg.name, msg.position)
 
-    def ready(self) -> bool:
-        return (self.count_publishers("/fsw/state") > 0
-                and self.count_publishers("/fsw/surfaces") > 0)
-
     def recording(self) -> Recording:
         stamps = sorted(self.states)
         u_stamps = sorted(self.surfaces)
