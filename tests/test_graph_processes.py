@@ -13,6 +13,8 @@ import pytest
 
 pytest.importorskip("rclpy")
 
+from rclpy.node import Node
+
 from fsw_bringup_scripts.graph import Probe
 from fsw_plant.ros_runtime import make_executor
 from fsw_sas.gain_sets import design_gain_set
@@ -75,10 +77,20 @@ def test_per_process_graph_matches_offline(ros_context, children):
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
 @pytest.mark.parametrize("executor", ["events", "single"])
-def test_node_processes_exit_cleanly(children, signum, executor):
+def test_node_processes_exit_cleanly(ros_context, children, signum, executor):
     for node in ("plant", "sas", "scheduler"):
         children.append(_start(node, "--executor", executor))
-    time.sleep(4.0)
+    # Signal once every node is up (a signal during the imports ends a process by default).
+    watcher = Node("test_watcher", context=ros_context)
+    names = {"fsw_plant", "fsw_sas", "fsw_gain_scheduler"}
+    try:
+        deadline = time.monotonic() + 60.0
+        while not names <= set(watcher.get_node_names()) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert names <= set(watcher.get_node_names())
+    finally:
+        watcher.destroy_node()
+    time.sleep(0.5)
     for proc in children:
         assert proc.poll() is None, proc.communicate()[0]
         proc.send_signal(signum)
