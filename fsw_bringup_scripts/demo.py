@@ -5,8 +5,10 @@ six measurements (u0, n_z, theta, q, Z_T, Z_T_dot), lockstep at dt = 1 ms, the s
 gust. The gust is modelled by default as its initial-condition equivalent: the aircraft is
 suddenly at alpha = 8.73/U rad (0.5 deg) relative to the air, x(0) = (0, 8.73/U, 0, 0, 0, 0),
 which is what an impulsive gust that has just passed leaves behind; ``--gust pulse`` instead
-injects a one-sample pulse of 8.73 ft/s through /fsw/gust (an impulse of 8.73 dt ft). Prints a
-summary, compares with the offline responses computed with the core, and writes a PNG.
+injects a one-sample pulse of 8.73 ft/s through /fsw/gust (an impulse of 8.73 dt ft) from the
+stand-in injector, ``--gust node`` the same pulse from fsw_gust's gust node (``sharp``,
+pulse width dt). Prints a summary, compares with the offline responses computed with the
+core, and writes a PNG.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import numpy as np
 
 from fsw_bringup_scripts.graph import GraphConfig, Recording, run_lockstep
 from fsw_bringup_scripts.injector import pulse
+from fsw_plant.ros_units import gust_to_si
 from fsw_sas.gain_sets import GainSet, design_gain_set
 from fsw_sas.offline import Reference, continuous_impulse, continuous_initial, sampled_loop
 
@@ -38,7 +41,7 @@ def summary(rec: Recording, velocity_ft_s: float, gains: GainSet,
     continuous-time reference."""
     n = len(rec.t) - 1
     dt = float(rec.t[1] - rec.t[0])
-    if gust == "pulse":
+    if gust in ("pulse", "node"):
         w = np.zeros(n)
         w[0] = GUST_FT_S
         offline = sampled_loop(velocity_ft_s, True, gains, dt, n, gust_ft_s=w)
@@ -89,11 +92,15 @@ def fly(velocity_ft_s: float, gains: GainSet, gust: str, duration: float, dt: fl
     x0 = [0.0] * 6
     if gust == "initial":
         x0[1] = GUST_FT_S / velocity_ft_s
+    gust_node = {"gust_type": "sharp", "gust_amplitude": gust_to_si(GUST_FT_S),
+                 "pulse_width": dt, "dt": dt}
     config = GraphConfig(velocity_ft_s=velocity_ft_s, flexible=True, dt=dt, duration=duration,
                          initial_state=x0 if gust == "initial" else [], gains=gains,
                          injection=pulse(GUST_FT_S) if gust == "pulse" else None,
+                         gust_parameters=gust_node if gust == "node" else {},
                          executor=executor)
-    nodes = ("plant", "sas", "injector") if gust == "pulse" else ("plant", "sas")
+    nodes = {"initial": ("plant", "sas"), "pulse": ("plant", "sas", "injector"),
+             "node": ("plant", "sas", "gust")}[gust]
 
     def progress(t: float) -> None:
         if not quiet:
@@ -107,7 +114,7 @@ def fly(velocity_ft_s: float, gains: GainSet, gust: str, duration: float, dt: fl
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description="Design-point closed loop through the node graph")
-    p.add_argument("--gust", choices=("initial", "pulse"), default="initial")
+    p.add_argument("--gust", choices=("initial", "pulse", "node"), default="initial")
     p.add_argument("--duration", type=float, default=3.0, help="s")
     p.add_argument("--dt", type=float, default=0.001, help="s")
     p.add_argument("--executor", choices=("events", "single"), default="events")

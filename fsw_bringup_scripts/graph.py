@@ -1,5 +1,8 @@
 """Building and running the node graph in one process, and recording it with a probe node.
 
+The gust and stick samples come either from the stand-in injector (a Python function of the
+sample) or from fsw_gust's gust node (``gust``, configured by its own parameters).
+
 ``GraphConfig`` says what to start; ``make_factories`` turns it into node factories for
 fsw_plant.ros_runtime.run or for a caller-driven executor; ``run_lockstep`` spins a graph in
 this process until the plant's ``duration`` is reached and returns what the probe recorded.
@@ -25,7 +28,7 @@ from fsw_plant.ros_units import from_si, stamp_ns
 from fsw_sas.gain_sets import GainSet
 from fsw_sas.sas_node import SasNode
 
-NODES = ("plant", "sas", "injector", "scheduler")
+NODES = ("plant", "sas", "injector", "gust", "scheduler")
 
 
 @dataclass
@@ -43,13 +46,19 @@ class GraphConfig:
     lockstep_timeout: float = 1.0
     executor: str = "events"
     scheduler_parameters: dict[str, object] = field(default_factory=dict)
+    gust_parameters: dict[str, object] = field(default_factory=dict)
+
+    @property
+    def gust_source(self) -> bool:
+        """Whether the graph has a /fsw/gust publisher (injector or fsw_gust node)."""
+        return self.injection is not None or bool(self.gust_parameters)
 
     def plant_parameters(self) -> list[Parameter]:
         values: dict[str, object] = {
             "velocity_ft_s": float(self.velocity_ft_s), "flexible": self.flexible,
             "dt": float(self.dt), "duration": float(self.duration), "mode": self.mode,
             "lockstep_timeout": float(self.lockstep_timeout),
-            "expect_gust": self.injection is not None}
+            "expect_gust": self.gust_source}
         if self.initial_state:
             values["initial_state"] = [float(v) for v in self.initial_state]
         return [Parameter(k, value=v) for k, v in values.items()]
@@ -85,6 +94,10 @@ def make_factories(config: GraphConfig, nodes: tuple[str, ...],
         if injection is None:
             raise ValueError("the injector node needs config.injection")
         factories.append(lambda ctx, stop: InjectorNode(ctx, injection, config.dt))
+    if "gust" in nodes:
+        from fsw_gust.gust_node import GustNode
+        factories.append(lambda ctx, stop: GustNode(context=ctx, parameter_overrides=[
+            Parameter(k, value=v) for k, v in config.gust_parameters.items()]))
     if "scheduler" in nodes:
         from fsw_sas.scheduler_node import GainSchedulerNode
         factories.append(lambda ctx, stop: GainSchedulerNode(

@@ -17,6 +17,7 @@ import sys
 from fsw_bringup_scripts.graph import NODES, GraphConfig, make_factories
 from fsw_bringup_scripts.injector import pulse
 from fsw_plant.ros_runtime import EXECUTORS, run
+from fsw_plant.ros_units import gust_to_si
 from fsw_sas.gain_sets import design_gain_set
 
 
@@ -35,7 +36,7 @@ def parser() -> argparse.ArgumentParser:
                    help="SAS gains: design-point rigid (4 measurements) or flexible (6)")
     p.add_argument("--design-velocity", type=float, default=1000.0, help="ft/s")
     p.add_argument("--gust-pulse", type=float, default=0.0,
-                   help="injector: one-sample vertical gust pulse at t = 0, ft/s")
+                   help="injector or gust node: one-sample vertical gust pulse at t = 0, ft/s")
     p.add_argument("--graph", default="",
                    help="all nodes of the graph when this process runs only some of them "
                         "(default: --nodes); the plant waits for an injector in the graph")
@@ -51,6 +52,9 @@ def config_from(args: argparse.Namespace, graph: list[str]) -> GraphConfig:
         mode=args.mode, initial_state=x0 if args.alpha0 else [],
         gains=design_gain_set(args.design_velocity, flexible=args.design == "flexible"),
         injection=pulse(args.gust_pulse) if "injector" in graph else None,
+        gust_parameters={"gust_type": "sharp" if args.gust_pulse else "none",
+                         "gust_amplitude": gust_to_si(args.gust_pulse),
+                         "pulse_width": args.dt, "dt": args.dt} if "gust" in graph else {},
         executor=args.executor)
 
 

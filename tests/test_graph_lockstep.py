@@ -13,6 +13,7 @@ from fsw_bringup_scripts.graph import GraphConfig, run_lockstep
 from fsw_bringup_scripts.injector import pulse
 from fsw_plant.plant_node import PlantNode
 from fsw_plant.ros_runtime import make_executor
+from fsw_plant.ros_units import gust_to_si
 from fsw_sas.gain_sets import design_gain_set
 from fsw_sas.offline import continuous_impulse, continuous_initial, sampled_loop
 
@@ -47,6 +48,21 @@ def test_gust_pulse_matches_offline_sampled_loop(ros_context, flexible_gains, ex
     np.testing.assert_allclose(rec.t, ref.t, rtol=0.0, atol=1e-12)
     assert _relative(rec.x, ref.x) < 1e-9
     assert _relative(rec.u[:n], ref.u) < 1e-9
+    assert nodes["plant"].timeouts == 0
+
+
+def test_gust_node_pulse_matches_offline_sampled_loop(ros_context, flexible_gains):
+    """fsw_gust's node (sharp gust, pulse width dt) in place of the stand-in injector."""
+    config = GraphConfig(velocity_ft_s=1000.0, flexible=True, dt=DT, duration=DURATION,
+                         gains=flexible_gains, gust_parameters={
+                             "gust_type": "sharp", "gust_amplitude": gust_to_si(GUST_FT_S),
+                             "pulse_width": DT, "dt": DT})
+    rec, nodes = run_lockstep(config, ("plant", "sas", "gust"), context=ros_context)
+    n = round(DURATION / DT)
+    gust = np.zeros(n)
+    gust[0] = GUST_FT_S
+    ref = sampled_loop(1000.0, True, flexible_gains, DT, n, gust_ft_s=gust)
+    assert _relative(rec.x, ref.x) < 1e-9
     assert nodes["plant"].timeouts == 0
 
 
