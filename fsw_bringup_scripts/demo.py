@@ -2,31 +2,65 @@
 
 1000 ft/s, flexible aircraft, the integrated flexible canard design (rho = 25) flown through the
 six measurements (u0, n_z, theta, q, Z_T, Z_T_dot), lockstep at dt = 1 ms, the sharp 8.73 ft/s
-gust. The gust is modelled by default as its initial-condition equivalent: the aircraft is
-suddenly at alpha = 8.73/U rad (0.5 deg) relative to the air, x(0) = (0, 8.73/U, 0, 0, 0, 0),
-which is what an impulsive gust that has just passed leaves behind; ``--gust pulse`` instead
-injects a one-sample pulse of 8.73 ft/s through /fsw/gust (an impulse of 8.73 dt ft) from the
-stand-in injector, ``--gust node`` the same pulse from fsw_gust's gust node (``sharp``,
-pulse width dt). Prints a summary, compares with the offline responses computed with the
-core, and writes a PNG.
+gust, recorded to a rosbag2 bag (MCAP by default) by a ``BagRecorder`` in the same executor
+(fsw_bringup_scripts.graph_bag). The summary and the figure are computed FROM THE BAG.
+
+The sharp gust (``--gust``, see fsw_sas.responses.sharp_gust_response):
+
+- ``step`` (default): a sharp-edged gust, the aircraft entering air that rises at 8.73 ft/s
+  from t = 0, sent by fsw_gust's gust node through /fsw/gust (``gust_type`` sharp with a pulse
+  width covering the whole run). The plant's alpha is kinematic; relative to the rising air
+  it is alpha + w/U, which starts at 8.73/U (0.5 deg) and returns to zero.
+- ``initial``: its initial-condition equivalent, x(0) = (0, 8.73/U, 0, 0, 0, 0), no gust input.
+  For the inertial measurements both give the same q within 0.5 % (tested).
+- ``pulse``: a one-sample pulse of 8.73 ft/s (an impulse of 8.73 dt ft) from the gust node.
+
+The step gust's feedthrough into n_z reaches the SAS one sample late (the plant measures
+y_k = C x_k + D v_{k-1}), so q differs from the continuous loop by an O(dt) transient over the
+first ~0.1 s; the summary gives the difference over the run and from ``SETTLE_S`` on.
+
+References computed with the core: the graph's own sampled-data recursion offline
+(fsw_sas.offline.sampled_loop, same gust sequence; should agree to rounding) and the
+continuous-time closed loop (initial-condition equivalent, or the impulse for ``pulse``).
 """
 
 from __future__ import annotations
 
 import argparse
+import shutil
 import sys
 import time
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 
-from fsw_bringup_scripts.graph import GraphConfig, Recording, run_lockstep
-from fsw_bringup_scripts.injector import pulse
+from fsw_bringup_scripts.graph import GraphConfig
+from fsw_bringup_scripts.graph_bag import read_samples, run_recorded
 from fsw_plant.ros_units import gust_to_si
 from fsw_sas.gain_sets import GainSet, design_gain_set
 from fsw_sas.offline import Reference, continuous_impulse, continuous_initial, sampled_loop
 
 GUST_FT_S = 8.73
+GUSTS = ("step", "initial", "pulse")
+#: Start of the second window of the comparison with continuous time, s: the step gust's
+#: feedthrough into n_z reaches the SAS one sample late (y_k = C x_k + D v_{k-1}), an O(dt)
+#: transient of the first ~0.1 s (about 10 % of peak q at dt = 1 ms, 1 % at 0.1 ms).
+SETTLE_S = 0.1
+#: Longest run the step gust covers (the gust node's pulse_width limit is 10 s), s.
+MAX_STEP_DURATION = 9.9
+
+
+class Samples(Protocol):
+    """What the summary needs: t (s), states x, surfaces u (rad), their names."""
+
+    x: np.ndarray
+    u: np.ndarray
+    states: tuple[str, ...]
+    surfaces: tuple[str, ...]
+
+    @property
+    def t(self) -> np.ndarray: ...
 
 
 def settling_time(t: np.ndarray, signal: np.ndarray, fraction: float = 0.05) -> float:
@@ -35,48 +69,86 @@ def settling_time(t: np.ndarray, signal: np.ndarray, fraction: float = 0.05) -> 
     return float(t[above[-1]]) if len(above) else 0.0
 
 
-def summary(rec: Recording, velocity_ft_s: float, gains: GainSet,
+def gust_sequence(gust: str, n: int) -> np.ndarray:
+    """Vertical gust per step k = 0..n-1, ft/s, positive up, for the ``--gust`` choice."""
+    w = np.zeros(n)
+    if gust == "step":
+        w[:] = GUST_FT_S
+    elif gust == "pulse":
+        w[0] = GUST_FT_S
+    return w
+
+
+def describe_gust(gust: str, velocity_ft_s: float, pulse_width: float) -> str:
+    """One line saying how the sharp gust is modelled in this run."""
+    a0 = np.degrees(GUST_FT_S / velocity_ft_s)
+    return {
+        "step": f"sharp-edged gust: a step of {GUST_FT_S} ft/s through /fsw/gust from t = 0 "
+                f"(fsw_gust sharp, pulse width {pulse_width:g} s covering the run); alpha "
+                f"relative to the air = alpha + w/U, {a0:.3f} deg at t = 0",
+        "initial": f"sharp-edged gust as its initial-condition equivalent: alpha(0) = "
+                   f"{GUST_FT_S}/U = {a0:.3f} deg, no gust input",
+        "pulse": f"one-sample pulse of {GUST_FT_S} ft/s through /fsw/gust (an impulse of "
+                 f"{GUST_FT_S} dt ft)",
+    }[gust]
+
+
+def summary(rec: Samples, velocity_ft_s: float, gains: GainSet,
             gust: str) -> tuple[dict[str, float], Reference]:
     """Peaks, settling time, RMS surfaces, differences from the offline responses; and the
-    continuous-time reference."""
+    continuous-time reference (alpha relative to the air for the step gust)."""
     n = len(rec.t) - 1
     dt = float(rec.t[1] - rec.t[0])
-    if gust in ("pulse", "node"):
-        w = np.zeros(n)
-        w[0] = GUST_FT_S
-        offline = sampled_loop(velocity_ft_s, True, gains, dt, n, gust_ft_s=w)
+    w = gust_sequence(gust, n)
+    x0 = rec.x[0] if gust == "initial" else None
+    offline = sampled_loop(velocity_ft_s, True, gains, dt, n, x0=x0, gust_ft_s=w)
+    i = {name: rec.states.index(name) for name in ("alpha", "q", "Z_T")}
+    alpha_air = rec.x[:, i["alpha"]] + (GUST_FT_S / velocity_ft_s if gust == "step" else 0.0)
+    if gust == "pulse":
         cont = continuous_impulse(velocity_ft_s, True, gains, rec.t, GUST_FT_S * dt)
     else:
-        x0 = rec.x[0]
-        offline = sampled_loop(velocity_ft_s, True, gains, dt, n, x0=x0)
-        cont = continuous_initial(velocity_ft_s, True, gains, rec.t, x0)
-    i = {name: rec.states.index(name) for name in ("alpha", "q", "Z_T")}
-    return {
+        x_eq = np.zeros(len(rec.states))
+        x_eq[i["alpha"]] = GUST_FT_S / velocity_ft_s
+        cont = continuous_initial(velocity_ft_s, True, gains, rec.t, x_eq)
+    values = {
         "peak |q| (deg/s)": float(np.degrees(np.max(np.abs(rec.x[:, i["q"]])))),
-        "peak |alpha| (deg)": float(np.degrees(np.max(np.abs(rec.x[:, i["alpha"]])))),
+        "peak |alpha| relative to the air (deg)": float(np.degrees(np.max(np.abs(alpha_air)))),
         "peak |Z_T| (tip/semispan)": float(np.max(np.abs(rec.x[:, i["Z_T"]]))),
         "q settling time, 5 % (s)": settling_time(rec.t, rec.x[:, i["q"]]),
-        "RMS canard (deg)": float(np.degrees(np.sqrt(np.mean(rec.u[:, 0] ** 2)))),
-        "max rel. diff. from offline sampled loop": float(
-            np.max(np.abs(rec.x - offline.x)) / np.max(np.abs(offline.x))),
-        "max rel. diff. of q from continuous time": float(
-            np.max(np.abs(rec.x[2:, i["q"]] - cont.x[2:, i["q"]]))
-            / np.max(np.abs(cont.x[:, i["q"]]))),
-    }, cont
+    }
+    for j, name in enumerate(rec.surfaces):
+        values[f"RMS {name} over the run (deg)"] = float(
+            np.degrees(np.sqrt(np.mean(rec.u[:, j] ** 2))))
+    values["max rel. diff. from offline sampled loop"] = float(
+        np.max(np.abs(rec.x - offline.x)) / np.max(np.abs(offline.x)))
+    values["max rel. diff. of q from continuous time"] = float(
+        np.max(np.abs(rec.x[2:, i["q"]] - cont.x[2:, i["q"]])) / np.max(np.abs(cont.x[:, i["q"]])))
+    later = rec.t >= SETTLE_S
+    values[f"  the same from t = {SETTLE_S:g} s on"] = float(
+        np.max(np.abs(rec.x[later, i["q"]] - cont.x[later, i["q"]]))
+        / np.max(np.abs(cont.x[:, i["q"]])))
+    values["max rel. diff. of alpha (air) from continuous time"] = float(
+        np.max(np.abs(alpha_air[2:] - cont.x[2:, i["alpha"]]))
+        / np.max(np.abs(cont.x[:, i["alpha"]])))
+    return values, cont
 
 
-def plot(rec: Recording, cont: Reference, path: str, velocity_ft_s: float) -> None:
-    """Pitch rate and alpha vs time (deg/s, deg): graph and continuous-time reference."""
+def plot(rec: Samples, cont: Reference, path: str, velocity_ft_s: float,
+         alpha_offset: float = 0.0) -> None:
+    """Pitch rate (deg/s) and alpha relative to the air (deg; the recorded alpha plus
+    ``alpha_offset`` rad) vs time: graph (from the bag) and continuous-time reference."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(2, 1, sharex=True, figsize=(6, 5))
-    for ax, name, unit in zip(axes, ("q", "alpha"), ("deg/s", "deg"), strict=True):
+    for ax, name, label, offset in zip(axes, ("q", "alpha"),
+                                       ("q (deg/s)", "alpha rel. to the air (deg)"),
+                                       (0.0, alpha_offset), strict=True):
         j = rec.states.index(name)
-        ax.plot(rec.t, np.degrees(rec.x[:, j]), label="node graph (lockstep)")
+        ax.plot(rec.t, np.degrees(rec.x[:, j] + offset), label="node graph (lockstep, bag)")
         ax.plot(cont.t, np.degrees(cont.x[:, j]), "--", label="continuous time")
-        ax.set_ylabel(f"{name} ({unit})")
+        ax.set_ylabel(label)
         ax.grid(True)
     axes[0].legend()
     axes[0].set_title(f"Flexible aircraft, integrated canard design, {velocity_ft_s:g} ft/s")
@@ -87,53 +159,68 @@ def plot(rec: Recording, cont: Reference, path: str, velocity_ft_s: float) -> No
 
 
 def fly(velocity_ft_s: float, gains: GainSet, gust: str, duration: float, dt: float,
-        executor: str, quiet: bool = False) -> Recording:
-    """Run the lockstep graph once in this process and return what the probe recorded."""
+        executor: str, bag: Path, storage: str = "mcap", quiet: bool = False) -> dict[str, int]:
+    """Run the lockstep graph once in this process, recorded to ``bag``; returns the
+    recorder's message counts by topic."""
     x0 = [0.0] * 6
     if gust == "initial":
         x0[1] = GUST_FT_S / velocity_ft_s
+    width = duration + dt if gust == "step" else dt
     gust_node = {"gust_type": "sharp", "gust_amplitude": gust_to_si(GUST_FT_S),
-                 "pulse_width": dt, "dt": dt}
+                 "pulse_width": width, "dt": dt, "stick_noise": False}
     config = GraphConfig(velocity_ft_s=velocity_ft_s, flexible=True, dt=dt, duration=duration,
                          initial_state=x0 if gust == "initial" else [], gains=gains,
-                         injection=pulse(GUST_FT_S) if gust == "pulse" else None,
-                         gust_parameters=gust_node if gust == "node" else {},
+                         gust_parameters={} if gust == "initial" else gust_node,
                          executor=executor)
-    nodes = {"initial": ("plant", "sas"), "pulse": ("plant", "sas", "injector"),
-             "node": ("plant", "sas", "gust")}[gust]
+    nodes = ("plant", "sas") if gust == "initial" else ("plant", "sas", "gust")
 
     def progress(t: float) -> None:
         if not quiet:
             print(f"\r  sim t = {t:6.3f} / {duration:g} s", end="", file=sys.stderr, flush=True)
 
-    rec, _ = run_lockstep(config, nodes, progress=progress)
+    _, counts, _ = run_recorded(config, nodes, bag, storage=storage, progress=progress)
     if not quiet:
         print(file=sys.stderr)
-    return rec
+    return counts
 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description="Design-point closed loop through the node graph")
-    p.add_argument("--gust", choices=("initial", "pulse", "node"), default="initial")
-    p.add_argument("--duration", type=float, default=3.0, help="s")
+    p.add_argument("--gust", choices=GUSTS, default="step",
+                   help="sharp gust as a step through /fsw/gust (default), its "
+                        "initial-condition equivalent, or a one-sample pulse")
+    p.add_argument("--duration", type=float, default=3.0, help="sim time, s")
     p.add_argument("--dt", type=float, default=0.001, help="s")
     p.add_argument("--executor", choices=("events", "single"), default="events")
-    p.add_argument("--output", default=".", help="directory for fsw_demo_fig12.png")
+    p.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap")
+    p.add_argument("--output", default=".",
+                   help="directory for fsw_demo_fig12.png and the bag fsw_demo_bag (replaced)")
     args = p.parse_args(argv)
+    if args.gust == "step" and not 0.0 < args.duration <= MAX_STEP_DURATION:
+        p.error(f"--duration must be in (0, {MAX_STEP_DURATION:g}] s for the step gust")
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
-    png = out / "fsw_demo_fig12.png"
+    png, bag = out / "fsw_demo_fig12.png", out / "fsw_demo_bag"
+    if bag.exists():
+        shutil.rmtree(bag)
     gains = design_gain_set(1000.0, flexible=True)
     print(f"gains: {gains.description}; measurements {', '.join(gains.measurements)}")
+    print(f"gust: {describe_gust(args.gust, 1000.0, args.duration + args.dt)}")
+    print(f"recording to {bag} ({args.storage})")
     start = time.monotonic()
-    rec = fly(1000.0, gains, args.gust, args.duration, args.dt, args.executor)
+    counts = fly(1000.0, gains, args.gust, args.duration, args.dt, args.executor, bag,
+                 args.storage)
     wall = time.monotonic() - start
+    rec = read_samples(bag)
+    steps = len(rec.t) - 1
+    print(f"{steps} lockstep steps in {wall:.2f} s wall ({steps / wall:.0f} steps/s incl. "
+          f"start-up); bag: " + ", ".join(f"{t} {n}" for t, n in sorted(counts.items())))
+    print("summary (from the bag):")
     values, cont = summary(rec, 1000.0, gains, args.gust)
-    print(f"{len(rec.t) - 1} lockstep steps in {wall:.2f} s wall "
-          f"({(len(rec.t) - 1) / wall:.0f} steps/s incl. start-up)")
     for key, value in values.items():
-        print(f"  {key:45s} {value:.6g}")
-    plot(rec, cont, str(png), 1000.0)
+        print(f"  {key:52s} {value:.6g}")
+    plot(rec, cont, str(png), 1000.0,
+         GUST_FT_S / 1000.0 if args.gust == "step" else 0.0)
     print(f"figure: {png}")
     return 0
 

@@ -152,11 +152,16 @@ class Recording:
 def run_lockstep(config: GraphConfig, nodes: tuple[str, ...] = ("plant", "sas"),
                  context: Context | None = None, wall_timeout: float = 60.0,
                  progress: Callable[[float], None] | None = None,
-                 until: Callable[[], bool] | None = None) -> tuple[Recording, dict[str, Node]]:
+                 until: Callable[[], bool] | None = None,
+                 extra: dict[str, Callable[[Context], Node]] | None = None,
+                 ) -> tuple[Recording, dict[str, Node]]:
     """Spin ``nodes`` (plus a Probe) in one executor until the plant finishes.
 
     Without a plant in ``nodes``, ``until`` says when to stop (the plant runs elsewhere).
-    Returns the recording and the (destroyed) nodes by kind for inspection.
+    ``extra`` (kind -> factory) adds nodes such as a bag recorder to the same executor; they
+    are created before the graph's nodes. ``progress`` is called with the plant's sim time (s)
+    every 0.1 s of wall time. Returns the recording and the (destroyed) nodes by kind for
+    inspection.
     """
     own_context = context is None
     if own_context:
@@ -168,6 +173,8 @@ def run_lockstep(config: GraphConfig, nodes: tuple[str, ...] = ("plant", "sas"),
     try:
         probe = Probe(context)
         made["probe"] = probe
+        for kind, make in (extra or {}).items():
+            made[kind] = make(context)
         local: dict[str, Node] = {}
         for kind, factory in zip([n for n in NODES if n in nodes],
                                  make_factories(config, nodes, local), strict=True):

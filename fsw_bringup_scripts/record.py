@@ -9,9 +9,18 @@ The QoS profiles that the publishers offer (``get_publishers_info_by_topic``) go
 bag's metadata as ``offered_qos_profiles``, and the subscription adapts to them as rosbag2
 does: reliable only if every publisher is reliable, transient-local only if every publisher is.
 
+Topics known in advance (``expected_topics``, name -> type) are subscribed at construction,
+before any publisher exists, so a recorder created before the graph misses none of their
+messages (discovery alone subscribes up to ``discovery_period`` s after a publisher appears,
+and a lockstep plant may be past step 0 by then). Such a subscription is reliable and
+volatile (it matches reliable publishers only, as every data topic of the graph is); the
+topic's bag connection is added on its first message, with the QoS profiles its publishers
+offer at that moment.
+
 ``record()`` runs a recorder until a duration passes or SIGINT/SIGTERM arrives, then closes the
 bag (metadata.yaml and the MCAP summary are written on close, so the bag is valid after a
-signal). CLI: ``fsw-record -o BAG [--storage mcap|sqlite3] [--duration S] [--topic T ...]``.
+signal). CLI: ``fsw-record -o BAG [--storage mcap|sqlite3] [--duration S] [--topic T ...]
+[--graph-topics]``.
 
 Crash safety: every ``flush_period`` s (default 0.5, steady time) the recorder pushes what it
 has written to the operating system (``flush_storage``): MCAP closes the pending chunk and
@@ -31,7 +40,7 @@ import importlib
 import signal
 import sys
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import FrameType
@@ -67,6 +76,18 @@ STORAGE_PLUGINS = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
 SUBSCRIPTION_DEPTH = 1000
 #: Default period of pushing written messages to the operating system, s (steady time).
 FLUSH_PERIOD = 0.5
+#: Subscription QoS of the topics subscribed before their publishers exist.
+EXPECTED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=SUBSCRIPTION_DEPTH,
+                          reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)
+#: The node graph's sample topics and their types (``expected_topics`` of a graph recorder).
+GRAPH_TOPICS = {
+    "/fsw/state": "sensor_msgs/msg/JointState",
+    "/fsw/measurements": "sensor_msgs/msg/JointState",
+    "/fsw/surfaces": "sensor_msgs/msg/JointState",
+    "/fsw/gust": "geometry_msgs/msg/Vector3Stamped",
+    "/fsw/pitch_rate_command": "geometry_msgs/msg/TwistStamped",
+}
 
 
 def _qos_time(duration) -> QosTime:
@@ -140,7 +161,9 @@ class BagRecorder(Node):
     """Node that writes the selected topics to an open rosbags ``Writer``.
 
     ``flush_period`` (s, steady time, > 0): how often written messages are pushed to the
-    operating system (``flush_storage``), bounding what a SIGKILL loses.
+    operating system (``flush_storage``), bounding what a SIGKILL loses. ``expected_topics``
+    (topic -> type such as ``sensor_msgs/msg/JointState``): subscribed at once (see the
+    module docstring), e.g. ``GRAPH_TOPICS``.
     """
 
     def __init__(
@@ -149,6 +172,7 @@ class BagRecorder(Node):
         *,
         typestore: Typestore | None = None,
         extra_topics: Iterable[str] = (),
+        expected_topics: Mapping[str, str] | None = None,
         discovery_period: float = 0.1,
         flush_period: float = FLUSH_PERIOD,
         node_name: str = "fsw_recorder",
@@ -165,6 +189,9 @@ class BagRecorder(Node):
         self._recorder_subscriptions: list = []
         self.flush_period = flush_period
         self._last_flush = time.monotonic()
+        self._expected = dict(expected_topics or {})
+        for topic, msgtype in self._expected.items():
+            self._subscribe(topic, msgtype, None)
         self._discover()
         self._discovery_timer = self.create_timer(discovery_period, self._discover)
         self._flush_timer = self.create_timer(
@@ -178,19 +205,14 @@ class BagRecorder(Node):
 
     def _discover(self) -> None:
         for topic, types in self.get_topic_names_and_types():
-            if topic in self.connections or not is_selected(topic, self.extra_topics):
+            if (topic in self.connections or topic in self._expected
+                    or not is_selected(topic, self.extra_topics)):
                 continue
-            infos = [i for i in self.get_publishers_info_by_topic(topic)
-                     if i.topic_type == types[0]]
-            if not infos:
-                continue
-            self._subscribe(topic, types[0], [i.qos_profile for i in infos])
+            offered = self._offered(topic, types[0])
+            if offered:
+                self._subscribe(topic, types[0], offered)
 
-    def _subscribe(self, topic: str, msgtype: str, offered: list[QoSProfile]) -> None:
-        if msgtype not in self.typestore.fielddefs:
-            self.get_logger().warning(f"not recording {topic}: unknown type {msgtype}")
-            self.connections[topic] = None
-            return
+    def _add_connection(self, topic: str, msgtype: str, offered: list[QoSProfile]) -> Connection:
         connection = self.writer.add_connection(
             topic,
             msgtype,
@@ -199,18 +221,35 @@ class BagRecorder(Node):
             offered_qos_profiles=[to_bag_qos(p) for p in offered],
         )
         self.connections[topic] = connection
+        return connection
+
+    def _offered(self, topic: str, msgtype: str) -> list[QoSProfile]:
+        return [i.qos_profile for i in self.get_publishers_info_by_topic(topic)
+                if i.topic_type == msgtype]
+
+    def _subscribe(self, topic: str, msgtype: str, offered: list[QoSProfile] | None) -> None:
+        """Record ``topic``; ``offered`` None: subscribe now, add the connection on the first
+        message (an expected topic)."""
+        if msgtype not in self.typestore.fielddefs:
+            self.get_logger().warning(f"not recording {topic}: unknown type {msgtype}")
+            self.connections[topic] = None
+            return
+        if offered is not None:
+            self._add_connection(topic, msgtype, offered)
         self.counts[topic] = 0
 
-        def write(data: bytes, connection=connection, topic=topic) -> None:
+        def write(data: bytes, topic=topic, msgtype=msgtype) -> None:
+            connection = self.connections.get(topic)
+            if connection is None:
+                connection = self._add_connection(topic, msgtype, self._offered(topic, msgtype))
             self.writer.write(connection, self.get_clock().now().nanoseconds, data)
             self.counts[topic] += 1
             if time.monotonic() - self._last_flush >= self.flush_period:
                 self.flush()
 
+        qos = EXPECTED_QOS if offered is None else subscription_qos(offered)
         self._recorder_subscriptions.append(
-            self.create_subscription(
-                message_class(msgtype), topic, write, subscription_qos(offered), raw=True
-            )
+            self.create_subscription(message_class(msgtype), topic, write, qos, raw=True)
         )
         self.get_logger().info(f"recording {topic} [{msgtype}]")
 
@@ -245,6 +284,7 @@ def record(
     storage: str = "mcap",
     duration: float | None = None,
     extra_topics: Iterable[str] = (),
+    expected_topics: Mapping[str, str] | None = None,
     should_stop: Callable[[], bool] | None = None,
     flush_period: float = FLUSH_PERIOD,
     context=None,
@@ -260,7 +300,8 @@ def record(
     recorder = None
     try:
         recorder = BagRecorder(
-            writer, extra_topics=extra_topics, flush_period=flush_period, context=context
+            writer, extra_topics=extra_topics, expected_topics=expected_topics,
+            flush_period=flush_period, context=context,
         )
         executor.add_node(recorder)
         deadline = None if duration is None else time.monotonic() + duration
@@ -299,6 +340,12 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument(
         "--topic", action="append", default=[], help="extra topic to record (repeatable)"
     )
+    parser.add_argument(
+        "--graph-topics", action="store_true",
+        help="subscribe to the graph's sample topics (/fsw/state, /fsw/measurements, "
+             "/fsw/surfaces, /fsw/gust, /fsw/pitch_rate_command) at start, before their "
+             "publishers exist, so that no sample of a graph started afterwards is missed",
+    )
     argv = list(argv or [])
     split = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
     args = parser.parse_args(argv[:split])
@@ -330,6 +377,7 @@ def main(argv: list[str] | None = None) -> int:
             storage=args.storage,
             duration=args.duration,
             extra_topics=args.topic,
+            expected_topics=GRAPH_TOPICS if args.graph_topics else None,
             should_stop=lambda: stop,
             flush_period=args.flush_period,
         )

@@ -54,7 +54,8 @@ def config_from(args: argparse.Namespace, graph: list[str]) -> GraphConfig:
         injection=pulse(args.gust_pulse) if "injector" in graph else None,
         gust_parameters={"gust_type": "sharp" if args.gust_pulse else "none",
                          "gust_amplitude": gust_to_si(args.gust_pulse),
-                         "pulse_width": args.dt, "dt": args.dt} if "gust" in graph else {},
+                         "pulse_width": args.dt, "dt": args.dt,
+                         "stick_noise": False} if "gust" in graph else {},
         executor=args.executor)
 
 

@@ -49,6 +49,11 @@ class SignalConfig:
         command_start: time the step or doublet starts, s.
         doublet_width: duration of each half of the doublet, s.
         dt: simulation sample interval, s; sample k belongs to time k dt.
+
+    Defaults: no gust, the pilot's stick noise on (seed 0, V = 0.061 (rad/s)^2, tau_n = 0.2 s,
+    the stochastic input the SAS is designed for, Table 6), dt = 1 ms as the plant's default:
+    a graph started with every node's defaults flies the design point under stick noise
+    instead of sitting at trim.
     """
 
     gust_type: str = "none"
@@ -60,14 +65,14 @@ class SignalConfig:
     dryden_sigma: float = 1.0
     dryden_length: float = 1750.0 * 0.3048
     seed: int = 0
-    stick_noise: bool = False
+    stick_noise: bool = True
     stick_variance: float = 0.061
     stick_tau: float = 0.2
     command_type: str = "none"
     command_amplitude: float = 0.0
     command_start: float = 0.0
     doublet_width: float = 0.5
-    dt: float = 0.01
+    dt: float = 0.001
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:

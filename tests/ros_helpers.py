@@ -14,7 +14,7 @@ from pathlib import Path
 from sensor_msgs.msg import JointState
 
 NAMES = ["u0", "alpha", "theta", "q"]
-#: Sample interval the tests drive the gust node with, s (the node's default dt).
+#: Sample interval the tests publish /fsw/state at, s (10 ms; the gust node indexes by its dt).
 DT = 0.01
 
 

@@ -56,7 +56,8 @@ def test_gust_node_pulse_matches_offline_sampled_loop(ros_context, flexible_gain
     config = GraphConfig(velocity_ft_s=1000.0, flexible=True, dt=DT, duration=DURATION,
                          gains=flexible_gains, gust_parameters={
                              "gust_type": "sharp", "gust_amplitude": gust_to_si(GUST_FT_S),
-                             "pulse_width": DT, "dt": DT})
+                             "pulse_width": DT, "dt": DT,
+                             "stick_noise": False})
     rec, nodes = run_lockstep(config, ("plant", "sas", "gust"), context=ros_context)
     n = round(DURATION / DT)
     gust = np.zeros(n)

@@ -204,7 +204,7 @@ def test_past_tolerance_and_future_horizon_are_parameters(local_graph):
     probe.state.publish(state_msg(step_ns(17)))
     assert spin_until(executor, lambda: gust.rejected_samples["future"] == 1, 5.0)
     assert probe.serve(executor, step_ns(16)) == expected(step_ns(16))
-    short = gust.set_parameters([Parameter("future_horizon", value=0.001)])[0]
+    short = gust.set_parameters([Parameter("future_horizon", value=0.0005)])[0]
     assert not short.successful and "shorter than one sample dt" in short.reason
 
 

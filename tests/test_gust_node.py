@@ -123,7 +123,7 @@ def test_bad_parameters_rejected_with_reason_over_the_service(graph):
     (read_only,) = set_params(Parameter("dt", value=0.02))
     assert not read_only.successful
     future = client.set_parameters_atomically(
-        [Parameter("gust_type", value="sharp"), Parameter("pulse_width", value=0.001)]
+        [Parameter("gust_type", value="sharp"), Parameter("pulse_width", value=0.0005)]
     )
     assert spin_until(executor, future.done, 5.0)
     short_pulse = future.result().result

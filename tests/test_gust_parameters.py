@@ -72,7 +72,7 @@ def test_every_parameter_rejects_bad_values_with_a_reason(ros_context):
         print(f"\n{checked} bad values over {len(PARAMETERS)} parameters rejected with reasons")
         # Cross-parameter rule: a 1-cosine gust fine, a sharp pulse shorter than dt not.
         future = client.set_parameters_atomically(
-            [Parameter("gust_type", value="sharp"), Parameter("pulse_width", value=0.001)]
+            [Parameter("gust_type", value="sharp"), Parameter("pulse_width", value=0.0005)]
         )
         assert spin_until(executor, future.done, 5.0)
         result = future.result().result
