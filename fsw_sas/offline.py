@@ -2,7 +2,9 @@
 
 ``sampled_loop`` is the graph's own recursion (fsw_sas.sampled_data) on the same model, gains
 and dt; ``continuous_initial`` and ``continuous_impulse`` are the continuous-time closed loop
-(Eqs. 9/12) the sampled loop converges to as dt -> 0. All in the paper's units.
+(Eqs. 9/12) the sampled loop converges to as dt -> 0; ``stick_rms`` the stationary RMS of
+the surfaces under the pilot's stick noise, sampled-data and continuous. All in the paper's
+units.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from fsw_plant.discrete import discretize
 from fsw_plant.model import INPUTS, linearize
 from fsw_sas.gain_sets import GainSet
 from fsw_sas.implementation import OutputFeedbackLaw, output_feedback_loop
+from fsw_sas.rms import STICK_VARIANCE, rms_activity, sampled_stick_rms
 from fsw_sas.sampled_data import SampledResponse, discrete_law, simulate
 
 
@@ -73,3 +76,22 @@ def continuous_impulse(velocity_ft_s: float, flexible: bool, gains: GainSet, t: 
     m = len(gains.surfaces)
     return Reference(t=np.asarray(t), x=np.asarray(response.states).T,
                      u=np.asarray(response.outputs)[-m:].T, states=tuple(loop.state_labels))
+
+
+def stick_rms(velocity_ft_s: float, flexible: bool, gains: GainSet, dt: float, *,
+              tau_n: float = 0.2, variance: float = STICK_VARIANCE,
+              ) -> tuple[dict[str, float], dict[str, float]]:
+    """Stationary RMS (rad) of each of ``gains.surfaces`` under the stick noise (tau_n s,
+    variance (rad/s)^2): (sampled-data loop at ``dt`` s, continuous loop)."""
+    plant = linearize(float(velocity_ft_s), flexible=flexible)
+    Ad, Bd = discretize(plant.A, plant.B, dt)
+    rows = [plant.output_labels.index(y) for y in gains.measurements]
+    cols = [plant.input_labels.index(s) for s in gains.surfaces]
+    law = discrete_law(gains.G_y, gains.G_thetac, gains.feedthrough)
+    D = np.asarray(plant.D)
+    u_rms, _ = sampled_stick_rms(Ad, Bd[:, cols], np.asarray(plant.C)[rows],
+                                 D[np.ix_(rows, cols)], law, dt, tau_n=tau_n, variance=variance)
+    continuous = rms_activity(_loop(velocity_ft_s, flexible, gains), tau_n=tau_n,
+                              variance=variance)
+    return (dict(zip(gains.surfaces, u_rms.tolist(), strict=True)),
+            {s: continuous[s] for s in gains.surfaces})

@@ -9,14 +9,23 @@ to the closed loop's state gives x_a = (x, theta_c) with
 
 and the stationary covariance P solves A_a P + P A_a^T + G W G^T = 0. The RMS of an output
 y = C_a x_a (C_a = [C_cl, d_c]) is sqrt(diag(C_a P C_a^T)).
+
+``sampled_stick_rms`` is the same for the sampled-data loop of the node graph
+(fsw_sas.sampled_data: y_k = C x_k + D u_{k-1}, u_k = K_y y_k + K_u u_{k-1} + K_c theta_c,k,
+x_{k+1} = Ad x_k + Bu u_k) with the exactly sampled stick theta_c,k+1 = a theta_c,k + e_k,
+a = exp(-dt/tau_n), var(e) = V (1 - a^2): on z_k = (x_k, u_{k-1}, theta_c,k) the loop is
+z_{k+1} = F z_k + g e_k and the stationary covariance solves P = F P F^T + g g^T var(e).
 """
 
 from __future__ import annotations
+
+import math
 
 import control
 import numpy as np
 import scipy.linalg
 
+from fsw_sas.sampled_data import DiscreteLaw
 from fsw_sas.synthesis import STICK_STATE
 
 #: Stationary variance of the commanded pitch rate, (rad/s)^2 (Table 6).
@@ -67,3 +76,34 @@ def rms_activity(loop: control.StateSpace, *, tau_n: float = 0.2,
     C_all = np.vstack([C_a, np.eye(len(A_a))[-1]])
     rms = np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", C_all, P, C_all), 0.0))
     return dict(zip(names, rms.tolist(), strict=True))
+
+
+def sampled_stick_rms(Ad: np.ndarray, Bu: np.ndarray, C: np.ndarray, Du: np.ndarray,
+                      law: DiscreteLaw, dt: float, *, tau_n: float = 0.2,
+                      variance: float = STICK_VARIANCE) -> tuple[np.ndarray, np.ndarray]:
+    """Stationary RMS of the surface commands u_k (rad) and of the states x_k (paper's units)
+    of the sampled-data loop under the exactly sampled stick noise (see the module doc).
+
+    Ad (n, n), Bu (n, m): the plant's ZOH matrices for the surfaces of ``law``; C (p, n) and
+    Du (p, m): the measurement rows of the law's inputs and their surface feedthrough;
+    dt (s) the sample time, tau_n (s) and variance ((rad/s)^2) the stick model. Raises
+    ValueError if the sampled loop is not stable.
+    """
+    if not (math.isfinite(dt) and dt > 0.0 and math.isfinite(tau_n) and tau_n > 0.0):
+        raise ValueError(f"dt and tau_n must be positive and finite (s), got {dt!r}, {tau_n!r}")
+    n, m = Bu.shape
+    a = math.exp(-dt / tau_n)
+    H = np.hstack([law.K_y @ C, law.K_y @ Du + law.K_u, np.reshape(law.K_c, (m, 1))])
+    F = np.zeros((n + m + 1, n + m + 1))
+    F[:n, :n] = Ad
+    F[:n] += Bu @ H
+    F[n:n + m] = H
+    F[-1, -1] = a
+    if np.max(np.abs(np.linalg.eigvals(F))) >= 1.0:
+        raise ValueError("the sampled loop is not stable: no stationary covariance")
+    g = np.zeros((n + m + 1, 1))
+    g[-1, 0] = 1.0
+    P = scipy.linalg.solve_discrete_lyapunov(F, variance * (1.0 - a * a) * (g @ g.T))
+    P = 0.5 * (P + P.T)
+    u_rms = np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", H, P, H), 0.0))
+    return u_rms, np.sqrt(np.maximum(np.diag(P)[:n], 0.0))
