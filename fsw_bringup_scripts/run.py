@@ -5,6 +5,8 @@
 With ``--processes per-node`` each node runs in its own child process (this script again,
 one node each); SIGINT/SIGTERM are forwarded to the children, which are killed if they do
 not exit. The process exits 0 when the plant reaches ``--duration`` or on SIGINT/SIGTERM.
+``--bag PATH`` (one process) records the run with a ``BagRecorder`` in the same executor,
+created first and subscribed to the sample topics at once; the bag is closed on exit.
 """
 
 from __future__ import annotations
@@ -16,9 +18,13 @@ import sys
 
 from fsw_bringup_scripts.graph import NODES, GraphConfig, make_factories
 from fsw_bringup_scripts.injector import pulse
+from fsw_bringup_scripts.record import GRAPH_TOPICS, BagRecorder, open_writer
 from fsw_plant.ros_runtime import EXECUTORS, run
 from fsw_plant.ros_units import gust_to_si
 from fsw_sas.gain_sets import design_gain_set
+
+#: Wall time the recording process keeps spinning after the stop (last samples), s.
+DRAIN_S = 0.2
 
 
 def parser() -> argparse.ArgumentParser:
@@ -37,6 +43,12 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--design-velocity", type=float, default=1000.0, help="ft/s")
     p.add_argument("--gust-pulse", type=float, default=0.0,
                    help="injector or gust node: one-sample vertical gust pulse at t = 0, ft/s")
+    p.add_argument("--stick-noise", action="store_true",
+                   help="gust node: add the pilot's Gauss-Markov stick noise to the command")
+    p.add_argument("--seed", type=int, default=0, help="gust node: seed of the random signals")
+    p.add_argument("--bag", default="",
+                   help="one process only: record to this new bag (MCAP) with a recorder in "
+                        "the same executor, subscribed to the sample topics from the start")
     p.add_argument("--graph", default="",
                    help="all nodes of the graph when this process runs only some of them "
                         "(default: --nodes); the plant waits for an injector in the graph")
@@ -55,7 +67,8 @@ def config_from(args: argparse.Namespace, graph: list[str]) -> GraphConfig:
         gust_parameters={"gust_type": "sharp" if args.gust_pulse else "none",
                          "gust_amplitude": gust_to_si(args.gust_pulse),
                          "pulse_width": args.dt, "dt": args.dt,
-                         "stick_noise": False} if "gust" in graph else {},
+                         "stick_noise": args.stick_noise,
+                         "seed": args.seed} if "gust" in graph else {},
         executor=args.executor)
 
 
@@ -107,6 +120,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     nodes = [n for n in args.nodes.split(",") if n]
     if args.processes == "per-node" and len(nodes) > 1:
+        if args.bag:
+            parser().error("--bag needs --processes one")
         return run_per_node(nodes, argv)
     config = config_from(args, args.graph.split(",") if args.graph else nodes)
     local: dict = {}
@@ -119,7 +134,16 @@ def main(argv: list[str] | None = None) -> int:
             return node
         return make
 
-    return run([registered(f) for f in factories], args.executor, args=[])
+    if not args.bag:
+        return run([registered(f) for f in factories], args.executor, args=[])
+    writer = open_writer(args.bag)
+    try:
+        recorder = [lambda ctx, stop: BagRecorder(writer, expected_topics=GRAPH_TOPICS,
+                                                  context=ctx)]
+        return run(recorder + [registered(f) for f in factories], args.executor, args=[],
+                   drain=DRAIN_S)
+    finally:
+        writer.close()
 
 
 if __name__ == "__main__":

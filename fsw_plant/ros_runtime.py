@@ -85,10 +85,12 @@ def spin_until(executor: Executor, stop: StopFlag, timeout: float | None = None,
 
 
 def run(factories: Sequence[Callable[[Context, StopFlag], Node]], executor_kind: str = "events",
-        args: list[str] | None = None) -> int:
+        args: list[str] | None = None, drain: float = 0.0) -> int:
     """Create the nodes with ``factories`` in a fresh context and spin them until a signal.
 
-    Returns the process exit code (0 on SIGINT/SIGTERM or when a node sets the stop flag).
+    ``drain`` (s wall): keep spinning this long after the stop, so that messages already sent
+    (e.g. the last sample, to a recorder in this process) are delivered. Returns the process
+    exit code (0 on SIGINT/SIGTERM or when a node sets the stop flag).
     """
     context = Context()
     rclpy.init(args=args, context=context, signal_handler_options=SignalHandlerOptions.NO)
@@ -101,7 +103,12 @@ def run(factories: Sequence[Callable[[Context, StopFlag], Node]], executor_kind:
         executor = make_executor(executor_kind, context)
         for node in nodes:
             executor.add_node(node)
-        spin_until(executor, stop)
+        spin_until(executor, stop, shutdown=drain <= 0.0)
+        if drain > 0.0:
+            deadline = time.monotonic() + drain
+            while time.monotonic() < deadline:
+                executor.spin_once(timeout_sec=0.02)
+            executor.shutdown(timeout_sec=2.0)
     finally:
         for node in nodes:
             node.destroy_node()
