@@ -73,7 +73,8 @@ def compute(tau_n: float | None = None) -> dict:
     rows: list[Row] = []
 
     def add(key: str, theirs, ours, note: str = "") -> None:
-        rows.append(Row(key, theirs, ours, key in fitted, note))
+        # A complex target is fitted through its real and imaginary parts.
+        rows.append(Row(key, theirs, ours, key in fitted or f"{key}.real" in fitted, note))
 
     d = designs(tau_n)
     rigid_design, rigid = d["rigid"]
@@ -127,12 +128,7 @@ def compute(tau_n: float | None = None) -> dict:
         target = paper.TABLE5[case]
         croots = _named_roots(design.closed_loop_eigenvalues)
         for name, theirs in zip(("bending", "fast", "slow"), target["eigenvalues"], strict=True):
-            key = f"table5.{case}.eigenvalues.{name}"
-            ours = croots[name]
-            if name == "bending":
-                rows.append(Row(key, theirs, ours, f"{key}.real" in fitted, ""))
-            else:
-                add(key, theirs, ours)
+            add(f"table5.{case}.eigenvalues.{name}", theirs, croots[name])
         for surface, gains in target["gains"].items():
             for state, value in gains.items():
                 ours = design.gain(surface, state)
