@@ -71,9 +71,11 @@ def from_law(law: OutputFeedbackLaw, velocity_ft_s: float, flexible: bool,
 
 
 def design_law(velocity_ft_s: float, *, flexible: bool = False, rho: float = 25.0,
-               gamma: float = 0.0, beta: float = 1.0, tau_n: float = 0.2) -> OutputFeedbackLaw:
+               gamma: float = 0.0, beta: float = 1.0,
+               tau_n: float | None = None) -> OutputFeedbackLaw:
     """Output-feedback law of the design at ``velocity_ft_s``: rigid model through the four
-    measurements (Eq. 8), or flexible model through its six outputs."""
+    measurements (Eq. 8), or flexible model through its six outputs. ``tau_n`` None: the
+    fitted stick time constant."""
     plant = linearize(float(velocity_ft_s), flexible=flexible)
     design = synthesize(plant, rho=rho, gamma=gamma, beta=beta, tau_n=tau_n,
                         velocity=float(velocity_ft_s))
@@ -81,7 +83,7 @@ def design_law(velocity_ft_s: float, *, flexible: bool = False, rho: float = 25.
 
 
 def design_gain_set(velocity_ft_s: float = 1000.0, *, flexible: bool = False, rho: float = 25.0,
-                    gamma: float = 0.0, beta: float = 1.0, tau_n: float = 0.2) -> GainSet:
+                    gamma: float = 0.0, beta: float = 1.0, tau_n: float | None = None) -> GainSet:
     """The gain set designed at one velocity (default: the paper's 1000 ft/s canard design)."""
     law = design_law(velocity_ft_s, flexible=flexible, rho=rho, gamma=gamma, beta=beta,
                      tau_n=tau_n)

@@ -19,6 +19,8 @@ import control
 import numpy as np
 import scipy.linalg
 
+from fsw_plant.parameters import load_parameters
+
 #: Weight name for each surface in the cost: gamma for the flaperon, beta for the canard.
 SURFACE_WEIGHTS = {"flaperon": "gamma", "canard": "beta"}
 STICK_STATE = "theta_c"
@@ -108,14 +110,17 @@ def synthesize(
     rho: float = 25.0,
     gamma: float = 0.0,
     beta: float = 1.0,
-    tau_n: float = 0.2,
+    tau_n: float | None = None,
     velocity: float | None = None,
 ) -> Design:
     """Stochastic-regulator gains for ``plant`` (a named StateSpace from fsw_plant.linearize).
 
-    Defaults are the paper's canard-only design (gamma = 0, beta = 1, rho = 25).
+    Defaults are the paper's canard-only design (gamma = 0, beta = 1, rho = 25) with the
+    fitted stick time constant (``stick_time_constant`` of the model parameters).
     Raises SynthesisError if the Riccati equation has no stabilizing solution.
     """
+    if tau_n is None:
+        tau_n = load_parameters().stick_time_constant
     check_scalars(rho, tau_n)
     surfaces = cost_surfaces(gamma, beta)
     states = tuple(plant.state_labels)
