@@ -17,7 +17,7 @@ import math
 from dataclasses import dataclass, fields
 
 from fsw_gust.gusts import dryden_vertical_sequence, one_minus_cosine, rectangular_pulse
-from fsw_gust.stick import doublet_command, step_command, stick_noise_sequence
+from fsw_gust.stick import STICK_TAU_N, doublet_command, step_command, stick_noise_sequence
 
 GUST_TYPES = ("none", "sharp", "one_minus_cosine", "dryden")
 COMMAND_TYPES = ("none", "step", "doublet")
@@ -50,8 +50,9 @@ class SignalConfig:
         doublet_width: duration of each half of the doublet, s.
         dt: simulation sample interval, s; sample k belongs to time k dt.
 
-    Defaults: no gust, the pilot's stick noise on (seed 0, V = 0.061 (rad/s)^2, tau_n = 0.2 s,
-    the stochastic input the SAS is designed for, Table 6), dt = 1 ms as the plant's default:
+    Defaults: no gust, the pilot's stick noise on (seed 0, V = 0.061 (rad/s)^2, tau_n = the
+    fitted ``stick_time_constant`` of the model parameters, i.e. the stochastic input the SAS
+    is designed for, Table 6), dt = 1 ms as the plant's default:
     a graph started with every node's defaults flies the design point under stick noise
     instead of sitting at trim.
     """
@@ -67,7 +68,7 @@ class SignalConfig:
     seed: int = 0
     stick_noise: bool = True
     stick_variance: float = 0.061
-    stick_tau: float = 0.2
+    stick_tau: float = STICK_TAU_N
     command_type: str = "none"
     command_amplitude: float = 0.0
     command_start: float = 0.0

@@ -22,11 +22,14 @@ import numpy as np
 
 from fsw_gust.gusts import EDGE_TOLERANCE_S
 from fsw_gust.noise import LinearGaussianSequence
+from fsw_plant.parameters import load_parameters
 
 #: Table 6's stationary variance of the commanded pitch rate, (rad/s)^2.
 STICK_VARIANCE = 0.061
-#: Neuromuscular time constant implied by Tables 3, 5 and 6 (DESIGN.md), s.
-STICK_TAU_N = 0.2
+#: Neuromuscular time constant tau_n, s: the fitted ``stick_time_constant`` of the model
+#: parameters (Table 3's stick gain; DESIGN.md expected about 0.2 s), so that the stick the
+#: node injects is the one the SAS was designed for.
+STICK_TAU_N = load_parameters().stick_time_constant
 
 
 def gauss_markov_coefficients(dt: float, variance: float, tau: float) -> tuple[float, float]:
