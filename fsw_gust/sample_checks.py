@@ -158,3 +158,69 @@ def format_ns(t_ns: int) -> str:
     sign = "-" if t_ns < 0 else ""
     sec, nanosec = divmod(abs(t_ns), NS_PER_S)
     return f"{sign}{sec}.{nanosec:09d}"
+
+
+def check_names(names: Sequence[str], known: Iterable[str],
+                required: Iterable[str] = ()) -> Rejection | None:
+    """A ``malformed`` Rejection for an empty, duplicated, unknown or missing name."""
+    if not names:
+        return Rejection("malformed", "name is empty")
+    if len(set(names)) != len(names):
+        return Rejection("malformed", f"duplicate names in {list(names)}")
+    known = set(known)
+    unknown = [n for n in names if n not in known]
+    if unknown:
+        return Rejection("malformed", f"unknown names {unknown}")
+    missing = [n for n in required if n not in names]
+    if missing:
+        return Rejection("malformed", f"missing names {missing}")
+    return None
+
+
+def lockstep_stamp(t_ns: int, current_ns: int) -> Rejection | None:
+    """A Rejection unless ``t_ns`` is the current lockstep step ``current_ns`` (both ns)."""
+    if t_ns < current_ns:
+        return Rejection("past", f"stamp {format_ns(t_ns)} s is before the current step "
+                                 f"{format_ns(current_ns)} s")
+    if t_ns > current_ns:
+        return Rejection("future", f"stamp {format_ns(t_ns)} s is after the current step "
+                                   f"{format_ns(current_ns)} s")
+    return None
+
+
+class RejectionLog:
+    """Counts rejected samples by ``topic`` and kind and keeps the last reason (no ROS).
+
+    ``since_report`` counts rejections since the last ``reported()`` call, so a node can say
+    WARN in the report that follows a rejection and OK once good samples flow again.
+    """
+
+    def __init__(self, topics: Iterable[str]) -> None:
+        self.counts = {(topic, kind): 0 for topic in topics for kind in KINDS}
+        self.since_report = 0
+        self.last = ""
+
+    def add(self, topic: str, rejection: Rejection) -> str:
+        """Count one rejection; returns the line to log ("<topic> <kind>: <reason>")."""
+        self.counts[(topic, rejection.kind)] += 1
+        self.since_report += 1
+        self.last = f"{topic} {rejection.kind}: {rejection.reason}"
+        return self.last
+
+    @property
+    def total(self) -> int:
+        """All rejections so far."""
+        return sum(self.counts.values())
+
+    def reported(self) -> None:
+        """Start a new report interval."""
+        self.since_report = 0
+
+    def values(self) -> dict[str, object]:
+        """Diagnostic key/values: total, per topic and kind (non-zero only), last reason."""
+        out: dict[str, object] = {"rejected_samples": self.total,
+                                  "last_sample_rejection": self.last}
+        for (topic, kind), count in self.counts.items():
+            if count:
+                out[f"rejected_samples{topic.replace('/', '_')}_{kind}"] = count
+        return out

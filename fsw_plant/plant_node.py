@@ -27,7 +27,29 @@ reply arriving after that as late; measurement-to-surface latency is reported on
 Parameters: ``velocity_ft_s`` (ft/s, the paper's unit, settable at run time: re-linearizes and
 re-discretizes, the state is kept), ``flexible``, ``dt`` (s), ``mode``, ``duration`` (s of sim
 time, 0 = forever), ``initial_state`` (paper's units in state order, empty = trim),
-``lockstep_timeout`` (s wall), ``expect_gust``, ``start_delay`` (s wall), ``exit_at_end``.
+``lockstep_timeout`` (s wall), ``expect_gust``, ``start_delay`` (s wall), ``exit_at_end``,
+``aircraft_file`` / ``parameters_file`` (JSON; empty = the packaged data; a bad file stops the
+node at start-up with one line naming file and field).
+
+Reliability:
+
+- Bad samples on ``/fsw/surfaces`` and ``/fsw/gust`` (NaN/inf, arrays that do not match
+  ``name``, unknown, duplicate or no names, malformed stamps, stamps other than the current
+  lockstep step) are rejected before they touch the state, counted by topic and kind and
+  reported as WARN with the reason (fsw_gust.sample_checks).
+- Watchdog: no surfaces for ``lockstep_timeout`` s (lockstep) or for ``watchdog_steps``
+  consecutive ticks (realtime) is a silent SAS: ERROR on /diagnostics, the ``failsafe``
+  surfaces (``hold`` the last applied, or ``neutral`` = 0 rad) are held, lockstep republishes
+  step k every ``lockstep_timeout`` s without advancing, and resumes when a SAS answers.
+- Gust loss: the surfaces of step k arrived but no gust for ``gust_timeout`` s (a killed gust
+  node's publisher outlives it in discovery): the step is flown with no gust and the plant stops
+  waiting for gusts until one arrives again (WARN).
+- Actuators: with ``limits.enabled`` the applied surfaces are clipped to ``limits.rate``
+  (rad/s) and then ``limits.position`` (rad), order (flaperon, canard) (fsw_plant.actuators);
+  limited steps are counted and reported (WARN).
+- Departure: a state beyond ``departure.alpha`` (rad), ``departure.q`` (rad/s),
+  ``departure.z_t`` (-) or non-finite stops the integration (ERROR, one log line); that state
+  is not published.
 """
 
 from __future__ import annotations
@@ -53,12 +75,28 @@ from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
+from fsw_gust.sample_checks import (
+    Rejection,
+    RejectionLog,
+    check_finite,
+    check_joint_arrays,
+    check_names,
+    lockstep_stamp,
+    stamp_to_ns,
+)
+from fsw_plant.actuators import DEFAULT_LIMITS, ActuatorLimits, apply_limits
+from fsw_plant.aircraft import load_aircraft
 from fsw_plant.discrete import discretize
+from fsw_plant.envelope import DepartureBounds, departure
 from fsw_plant.model import INPUTS, SURFACES, VELOCITY_RANGE, linearize
+from fsw_plant.parameters import load_parameters
 from fsw_plant.ros_runtime import DATA_QOS, ERROR, OK, WARN, StopFlag, diagnostic_array, status
-from fsw_plant.ros_units import from_si, gust_from_si, split_ns, stamp_ns, to_si
+from fsw_plant.ros_units import from_si, gust_from_si, split_ns, to_si
 
 MODES = ("lockstep", "realtime")
+FAILSAFES = ("hold", "neutral")
+TOPICS = ("/fsw/surfaces", "/fsw/gust")
+_BOUNDS = DepartureBounds()
 _GUST = INPUTS.index("gust")
 _SURFACE_COLUMNS = {name: INPUTS.index(name) for name in SURFACES}
 
@@ -105,10 +143,39 @@ class PlantNode(Node):
             "that every discovered endpoint is matched, s", 0.0, 60.0, True))
         self.declare_parameter("exit_at_end", True, ParameterDescriptor(
             description="ask the process to exit when duration is reached", read_only=True))
+        self.declare_parameter("aircraft_file", "", ParameterDescriptor(
+            description="aircraft JSON (Table 1 data); empty = the packaged file",
+            read_only=True))
+        self.declare_parameter("parameters_file", "", ParameterDescriptor(
+            description="fitted model-parameter JSON; empty = the packaged file",
+            read_only=True))
+        self.declare_parameter("gust_timeout", 0.5, _descriptor(
+            "lockstep: wall time the plant waits for the gust once the surfaces are in; then "
+            "it flies on with no gust until a gust arrives again, s", 0.001, 3600.0))
+        self.declare_parameter("watchdog_steps", 3, ParameterDescriptor(
+            description="realtime: consecutive ticks without surfaces before the failsafe"))
+        self.declare_parameter("failsafe", "hold", ParameterDescriptor(
+            description="surfaces while the SAS is silent: hold (last applied) or neutral (0)",
+            additional_constraints="one of: hold, neutral"))
+        self.declare_parameter("limits.enabled", False, ParameterDescriptor(
+            description="clip the applied surfaces to limits.rate and limits.position"))
+        self.declare_parameter("limits.position", DEFAULT_LIMITS.position.tolist(),
+                               ParameterDescriptor(description=(
+                                   "surface position limits +-, rad (flaperon, canard)")))
+        self.declare_parameter("limits.rate", DEFAULT_LIMITS.rate.tolist(), ParameterDescriptor(
+            description="surface rate limits +-, rad/s (flaperon, canard)"))
+        for key, value, text in (("alpha", _BOUNDS.alpha, "|alpha| bound, rad"),
+                                 ("q", _BOUNDS.q, "|q| bound, rad/s"),
+                                 ("z_t", _BOUNDS.z_t, "|Z_T| bound (tip over semispan)")):
+            self.declare_parameter(f"departure.{key}", value, _descriptor(
+                f"departure: {text}; beyond it the plant stops integrating", 1e-6, 1e6))
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
 
         p = self.get_parameter
+        self.aircraft = load_aircraft(p("aircraft_file").value or None)
+        self.model_parameters = load_parameters(p("parameters_file").value or None)
+        self._configure_reliability()
         self.mode = p("mode").value
         if self.mode not in MODES:
             raise ValueError(f"mode must be one of {MODES}, got {self.mode!r}")
@@ -140,6 +207,17 @@ class PlantNode(Node):
         self._created = time.monotonic()
         self._ready_since: float | None = None
         self._timeout_reason = ""
+        self.rejections = RejectionLog(TOPICS)
+        self.failsafe_active = False
+        self.failsafe_since: float | None = None
+        self.recoveries: list[float] = []
+        self.gust_lost = False
+        self.gust_losses = 0
+        self.departed = ""
+        self.limited_position = 0
+        self.limited_rate = 0
+        self._limited_since_report = 0
+        self._missed_in_row = 0
 
         self._clock_msg = Clock()
         self._state_msg = JointState(name=list(self.states))
@@ -161,8 +239,18 @@ class PlantNode(Node):
             self._publish_sample()
 
     # -- model ------------------------------------------------------------------------------
+    def _configure_reliability(self) -> None:
+        p = self.get_parameter
+        self.limits_enabled = bool(p("limits.enabled").value)
+        self.limits = ActuatorLimits(position=np.array(p("limits.position").value, dtype=float),
+                                     rate=np.array(p("limits.rate").value, dtype=float))
+        self.bounds = DepartureBounds(alpha=float(p("departure.alpha").value),
+                                      q=float(p("departure.q").value),
+                                      z_t=float(p("departure.z_t").value))
+
     def _relinearize(self, velocity_ft_s: float) -> None:
-        plant = linearize(velocity_ft_s, flexible=self.flexible)
+        plant = linearize(velocity_ft_s, flexible=self.flexible, aircraft=self.aircraft,
+                          parameters=self.model_parameters)
         self.velocity_ft_s = velocity_ft_s
         self.states = tuple(plant.state_labels)
         self.outputs = tuple(plant.output_labels)
@@ -185,12 +273,18 @@ class PlantNode(Node):
                                                            and param.value > 0.0):
                 return SetParametersResult(successful=False,
                                            reason="lockstep_timeout must be a float > 0 s")
+            else:
+                reason = _reliability_problem(param.name, param.value)
+                if reason:
+                    return SetParametersResult(successful=False, reason=reason)
         return SetParametersResult(successful=True)
 
     def _apply(self, params: list[Parameter]) -> None:
         for param in params:
             if param.name == "velocity_ft_s" and hasattr(self, "Ad"):
                 self._relinearize(float(param.value))
+        if hasattr(self, "limits"):
+            self._configure_reliability()
 
     # -- stepping ---------------------------------------------------------------------------
     @property
@@ -218,11 +312,29 @@ class PlantNode(Node):
         self._pub_meas.publish(meas)
         self._pub_state.publish(state)
 
+    def _limited(self, surfaces: np.ndarray) -> np.ndarray:
+        """The surfaces (rad, INPUTS order) after the actuator limits, counting active ones."""
+        if not self.limits_enabled:
+            return surfaces
+        cols = list(_SURFACE_COLUMNS.values())
+        out = surfaces.copy()
+        result = apply_limits(surfaces[cols], self.v_held[cols], self.dt, self.limits)
+        out[cols] = result.applied
+        self.limited_position += int(np.any(result.position_limited))
+        self.limited_rate += int(np.any(result.rate_limited))
+        self._limited_since_report += int(result.saturated)
+        return out
+
     def _advance(self, surfaces: np.ndarray, gust_ft_s: float) -> None:
-        v = np.empty(len(INPUTS))
-        v[:] = surfaces
+        v = self._limited(surfaces)
         v[_GUST] = gust_ft_s
-        self.x = self.Ad @ self.x + self.Bd @ v
+        x_next = self.Ad @ self.x + self.Bd @ v
+        reason = departure(self.states, x_next, self.bounds)
+        if reason is not None:
+            self._depart(f"departure at t = {(self.t_ns + self.dt_ns) * 1e-9:.6f} s "
+                         f"(step {self.k + 1}): {reason}; integration stopped")
+            return
+        self.x = x_next
         self.v_held = v
         self._published_at.pop(self.k - 1, None)
         self.k += 1
@@ -232,6 +344,15 @@ class PlantNode(Node):
         self._publish_sample()
         if self.finished:
             self._finish()
+
+    def _depart(self, reason: str) -> None:
+        self.departed = reason
+        self.finished = True
+        self.get_logger().error(reason)
+        for timer in (getattr(self, "_ticker", None), getattr(self, "_watchdog", None)):
+            if timer is not None:
+                timer.cancel()
+        self._publish_diagnostics()
 
     def _finish(self) -> None:
         self.finished_at = time.monotonic()
@@ -246,51 +367,97 @@ class PlantNode(Node):
         if self._stop is not None and self.get_parameter("exit_at_end").value:
             self._stop.set()
 
-    def _surface_vector(self, msg: JointState) -> np.ndarray | None:
+    def _reject(self, topic: str, rejection: Rejection) -> None:
+        line = self.rejections.add(topic, rejection)
+        self.get_logger().warning(f"rejected {line}", throttle_duration_sec=1.0)
+
+    def _check_stamp(self, stamp, current: bool) -> int | Rejection:
+        """The stamp in ns, or why it is not usable (lockstep: it must be step k's)."""
+        t_ns = stamp_to_ns(stamp.sec, stamp.nanosec)
+        if isinstance(t_ns, Rejection) or not current:
+            return t_ns
+        problem = lockstep_stamp(t_ns, self.t_ns)
+        return t_ns if problem is None else problem
+
+    def _surface_vector(self, msg: JointState) -> np.ndarray | Rejection:
+        problem = (check_names(msg.name, SURFACES)
+                   or check_joint_arrays(msg.name, msg.position, msg.velocity, msg.effort))
+        if problem is not None:
+            return problem
         u = self.v_held.copy()
         u[_GUST] = 0.0
-        values = from_si(msg.name, msg.position)
-        for name, value in zip(msg.name, values, strict=True):
-            column = _SURFACE_COLUMNS.get(name)
-            if column is None or not math.isfinite(value):
-                self.get_logger().warning(f"rejected surfaces message: {name}={value}")
-                return None
-            u[column] = value
+        for name, value in zip(msg.name, from_si(msg.name, msg.position), strict=True):
+            u[_SURFACE_COLUMNS[name]] = value
         return u
 
     def _on_surfaces(self, msg: JointState) -> None:
-        stamp = stamp_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
-        k_reply = stamp // self.dt_ns if stamp % self.dt_ns == 0 else -1
-        sent = self._published_at.get(k_reply)
-        if sent is not None:
-            self.latencies.append(time.perf_counter() - sent)
+        t_ns = self._check_stamp(msg.header.stamp, False)
+        if not isinstance(t_ns, Rejection):
+            k_reply = t_ns // self.dt_ns if t_ns % self.dt_ns == 0 else -1
+            sent = self._published_at.get(k_reply)
+            if sent is not None:
+                self.latencies.append(time.perf_counter() - sent)
         if self.finished:
             return
         if self.mode == "realtime":
-            if k_reply != self.k:
+            u = self._surface_vector(msg)
+            if isinstance(u, Rejection):
+                self._reject("/fsw/surfaces", u)
+            elif isinstance(t_ns, Rejection):
+                self._reject("/fsw/surfaces", t_ns)
+            elif t_ns // self.dt_ns != self.k or t_ns % self.dt_ns:
                 self.late += 1
-                return
-            self._surfaces = self._surface_vector(msg)
+            else:
+                self._surfaces = u
             return
-        if stamp != self.t_ns or not self.started:
+        if not self.started:
             return
-        self._surfaces = self._surface_vector(msg)
+        verdict = self._check_stamp(msg.header.stamp, True)
+        u = verdict if isinstance(verdict, Rejection) else self._surface_vector(msg)
+        if isinstance(u, Rejection):
+            self._reject("/fsw/surfaces", u)
+            return
+        if self.failsafe_active:
+            self._recover()
+        self._surfaces = u
         self._try_advance()
 
+    def _recover(self) -> None:
+        took = time.monotonic() - (self.failsafe_since or time.monotonic())
+        self.recoveries.append(took)
+        self.failsafe_active = False
+        self.failsafe_since = None
+        self._missed_in_row = 0
+        self.get_logger().info(f"surfaces back at step {self.k} after {took:.3f} s of failsafe")
+
     def _on_gust(self, msg: Vector3Stamped) -> None:
-        stamp = stamp_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
-        if self.mode == "realtime":
-            self._gust = gust_from_si(msg.vector.z)
+        if self.finished:
             return
-        if stamp == self.t_ns and not self.finished:
-            self._gust = gust_from_si(msg.vector.z)
+        vector = msg.vector
+        problem = check_finite("vector", (vector.x, vector.y, vector.z))
+        if problem is None and msg.header.frame_id not in ("base_link", ""):
+            problem = Rejection("malformed", f"frame_id {msg.header.frame_id!r} is not base_link")
+        verdict = self._check_stamp(msg.header.stamp, self.mode == "lockstep" and self.started)
+        if problem is None and isinstance(verdict, Rejection):
+            problem = verdict
+        if problem is not None:
+            self._reject("/fsw/gust", problem)
+            return
+        if self.gust_lost:
+            self.gust_lost = False
+            self.get_logger().info(f"gust back at step {self.k}")
+        if self.mode == "realtime":
+            self._gust = gust_from_si(vector.z)
+            return
+        if self.started:
+            self._gust = gust_from_si(vector.z)
             self._try_advance()
 
     def _try_advance(self) -> None:
         if self._surfaces is None:
             return
         if self._gust is None:
-            if self.count_publishers("/fsw/gust") > 0:
+            if not self.gust_lost and self.count_publishers("/fsw/gust") > 0:
                 return
             self._gust = 0.0
         surfaces, gust = self._surfaces, self._gust
@@ -302,8 +469,14 @@ class PlantNode(Node):
             return
         if self._surfaces is None:
             self.missed += 1
+            self._missed_in_row += 1
+            if self._missed_in_row >= int(self.get_parameter("watchdog_steps").value):
+                self._enter_failsafe(f"SAS silent: {self._missed_in_row} ticks without surfaces")
             surfaces = self.v_held.copy()
         else:
+            if self.failsafe_active:
+                self._recover()
+            self._missed_in_row = 0
             surfaces = self._surfaces
         gust = self._gust if self._gust is not None else 0.0
         self._surfaces = None
@@ -340,17 +513,38 @@ class PlantNode(Node):
         else:
             waited = now - self._last_publish
             what = "surfaces" if self._surfaces is None else "gust"
+            if what == "gust" and waited >= float(self.get_parameter("gust_timeout").value):
+                self.gust_lost = True
+                self.gust_losses += 1
+                self.get_logger().warning(
+                    f"no gust for t = {self.t_ns * 1e-9:.6f} s after {waited:.3f} s: flying on "
+                    "with no gust until one arrives")
+                self._try_advance()
+                return
         if waited < float(self.get_parameter("lockstep_timeout").value):
             return
         self.timeouts += 1
         self._timeout_reason = (f"lockstep timeout: no {what} for t = {self.t_ns * 1e-9:.6f} s "
                                 f"(step {self.k}) after {waited:.3f} s")
         self.get_logger().error(self._timeout_reason)
+        if self.started and what == "surfaces":
+            self._enter_failsafe(self._timeout_reason)
         self._publish_diagnostics()
         if self.started:
             self._publish_sample()
         else:
             self._created = now
+
+    def _enter_failsafe(self, reason: str) -> None:
+        """Hold the failsafe surfaces (``failsafe`` parameter) until a SAS answers again."""
+        if not self.failsafe_active:
+            self.failsafe_active = True
+            self.failsafe_since = time.monotonic()
+            mode = self.get_parameter("failsafe").value
+            if mode == "neutral":
+                self.v_held[list(_SURFACE_COLUMNS.values())] = 0.0
+            self.get_logger().error(f"{reason}; failsafe {mode}")
+        self._timeout_reason = reason
 
     @property
     def steps_per_second(self) -> float:
@@ -367,18 +561,63 @@ class PlantNode(Node):
             "lockstep_timeouts": self.timeouts, "missed_samples": self.missed,
             "late_samples": self.late, "latency_median_s": f"{_percentile(lat, 50):.6g}",
             "latency_p99_s": f"{_percentile(lat, 99):.6g}", "latency_count": len(lat),
-            "finished": self.finished,
+            "finished": self.finished, "failsafe_active": self.failsafe_active,
+            "failsafe_recoveries": len(self.recoveries), "gust_lost": self.gust_lost,
+            "gust_losses": self.gust_losses, "departed": self.departed or "no",
+            "limits_enabled": self.limits_enabled,
+            "position_limited_steps": self.limited_position,
+            "rate_limited_steps": self.limited_rate,
+            **self.rejections.values(),
         }
 
     def _publish_diagnostics(self) -> None:
-        if self.timeouts:
+        if self.departed:
+            level, message = ERROR, self.departed
+        elif self.failsafe_active:
+            level, message = ERROR, f"failsafe {self.get_parameter('failsafe').value}: " \
+                                    f"{self._timeout_reason}"
+        elif self.timeouts and not self.recoveries:
             level, message = ERROR, self._timeout_reason
+        elif self.rejections.since_report:
+            level = WARN
+            message = (f"rejected {self.rejections.since_report} samples since the last "
+                       f"report; last: {self.rejections.last}")
+        elif self._limited_since_report:
+            level = WARN
+            message = f"actuator limits active on {self._limited_since_report} steps"
+        elif self.gust_lost:
+            level, message = WARN, "no gust source: flying with no gust"
         elif self.missed:
             level, message = WARN, f"{self.missed} missed samples"
         else:
             level, message = OK, "finished" if self.finished else "running"
+        self.rejections.reported()
+        self._limited_since_report = 0
         self._pub_diag.publish(diagnostic_array(self, [
             status(self, level, message, self.diagnostics_values())]))
+
+
+def _reliability_problem(name: str, value: object) -> str:
+    """Why ``value`` is not acceptable for the reliability parameter ``name`` ('' if it is)."""
+    if name == "gust_timeout" and not (isinstance(value, float) and 0.0 < value < math.inf):
+        return "gust_timeout must be a float > 0 s"
+    if name == "watchdog_steps" and not (isinstance(value, int) and value >= 1):
+        return f"watchdog_steps must be an integer >= 1, got {value!r}"
+    if name == "failsafe" and value not in FAILSAFES:
+        return f"failsafe must be one of {', '.join(FAILSAFES)}, got {value!r}"
+    if name == "limits.enabled" and not isinstance(value, bool):
+        return "limits.enabled must be a bool"
+    if name in ("limits.position", "limits.rate"):
+        values = np.asarray(value, dtype=float) if isinstance(value, (list, tuple)) or (
+            hasattr(value, "__len__")) else np.array([math.nan])
+        if values.shape != (len(SURFACES),) or not np.all(np.isfinite(values)) or np.any(
+                values <= 0.0):
+            return (f"{name} needs {len(SURFACES)} finite values > 0 ({', '.join(SURFACES)}), "
+                    f"got {list(values)}")
+    if name.startswith("departure.") and not (isinstance(value, float)
+                                              and 0.0 < value < math.inf):
+        return f"{name} must be a finite float > 0"
+    return ""
 
 
 def main(args: list[str] | None = None) -> int:

@@ -10,6 +10,7 @@ EventsExecutor spinning on SIGTERM.
 from __future__ import annotations
 
 import signal
+import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -17,6 +18,7 @@ from collections.abc import Callable, Sequence
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.context import Context
+from rclpy.exceptions import ParameterException
 from rclpy.executors import Executor, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
@@ -88,7 +90,9 @@ def run(factories: Sequence[Callable[[Context, StopFlag], Node]], executor_kind:
         args: list[str] | None = None) -> int:
     """Create the nodes with ``factories`` in a fresh context and spin them until a signal.
 
-    Returns the process exit code (0 on SIGINT/SIGTERM or when a node sets the stop flag).
+    Returns the process exit code (0 on SIGINT/SIGTERM or when a node sets the stop flag; 2
+    when a node cannot be created from its parameters or files: one line on stderr says why,
+    e.g. the file and field of a bad data file).
     """
     context = Context()
     rclpy.init(args=args, context=context, signal_handler_options=SignalHandlerOptions.NO)
@@ -97,7 +101,12 @@ def run(factories: Sequence[Callable[[Context, StopFlag], Node]], executor_kind:
                                                                    signal.SIGTERM)}
     nodes: list[Node] = []
     try:
-        nodes = [make(context, stop) for make in factories]
+        try:
+            for make in factories:
+                nodes.append(make(context, stop))
+        except (ValueError, ParameterException) as err:
+            print(f"{sys.argv[0]}: cannot start: {err}", file=sys.stderr)
+            return 2
         executor = make_executor(executor_kind, context)
         for node in nodes:
             executor.add_node(node)
