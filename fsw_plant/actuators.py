@@ -66,3 +66,16 @@ def apply_limits(command: np.ndarray, previous: np.ndarray, dt: float,
     applied = np.where(position_limited, np.clip(rated, -limits.position, limits.position),
                        rated)
     return LimitedCommand(applied, position_limited, rate_limited)
+
+
+def limit_values_problem(name: str, value: object, surfaces: int = 2) -> str:
+    """Why ``value`` is not a list of ``surfaces`` finite limits > 0 (parameter ``name``;
+    rad or rad/s), or '' if it is."""
+    try:
+        values = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        values = np.array([math.nan])
+    if values.shape != (surfaces,) or not np.all(np.isfinite(values)) or np.any(values <= 0.0):
+        return (f"{name} needs {surfaces} finite values > 0 (flaperon, canard), "
+                f"got {value!r}")
+    return ""

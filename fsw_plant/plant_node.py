@@ -84,7 +84,12 @@ from fsw_gust.sample_checks import (
     lockstep_stamp,
     stamp_to_ns,
 )
-from fsw_plant.actuators import DEFAULT_LIMITS, ActuatorLimits, apply_limits
+from fsw_plant.actuators import (
+    DEFAULT_LIMITS,
+    ActuatorLimits,
+    apply_limits,
+    limit_values_problem,
+)
 from fsw_plant.aircraft import load_aircraft
 from fsw_plant.discrete import discretize
 from fsw_plant.envelope import DepartureBounds, departure
@@ -608,12 +613,7 @@ def _reliability_problem(name: str, value: object) -> str:
     if name == "limits.enabled" and not isinstance(value, bool):
         return "limits.enabled must be a bool"
     if name in ("limits.position", "limits.rate"):
-        values = np.asarray(value, dtype=float) if isinstance(value, (list, tuple)) or (
-            hasattr(value, "__len__")) else np.array([math.nan])
-        if values.shape != (len(SURFACES),) or not np.all(np.isfinite(values)) or np.any(
-                values <= 0.0):
-            return (f"{name} needs {len(SURFACES)} finite values > 0 ({', '.join(SURFACES)}), "
-                    f"got {list(values)}")
+        return limit_values_problem(name, value, len(SURFACES))
     if name.startswith("departure.") and not (isinstance(value, float)
                                               and 0.0 < value < math.inf):
         return f"{name} must be a finite float > 0"

@@ -10,9 +10,7 @@ its design model at the same velocity, which the sampled SAS uses to solve the a
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -106,16 +104,6 @@ def synthesize_flexible_schedule(velocities, *, rho: float = 25.0, gamma: float 
 def schedule_is_flexible(schedule: GainSchedule) -> bool:
     """A schedule flown through elastic measurements was designed on the flexible model."""
     return any(y not in ("u0", "n_z", "theta", "q") for y in schedule.outputs)
-
-
-def load_schedule(path: str | Path) -> GainSchedule:
-    """Read a schedule written by GainSchedule.save."""
-    doc = json.loads(Path(path).read_text())
-    return GainSchedule(
-        velocities=np.array(doc["velocities_ft_s"], dtype=float),
-        G_y=np.array(doc["G_y"], dtype=float), G_thetac=np.array(doc["G_thetac"], dtype=float),
-        surfaces=tuple(doc["surfaces"]), outputs=tuple(doc["outputs"]), rho=float(doc["rho"]),
-        gamma=float(doc["gamma"]), beta=float(doc["beta"]), tau_n=float(doc["tau_n"]))
 
 
 def scheduled_gain_set(schedule: GainSchedule, velocity_ft_s: float, source: str) -> GainSet:

@@ -13,12 +13,36 @@ fsw_plant.ros_units): ``gains.surfaces`` and ``gains.measurements`` (names), ``g
 empty = none), ``gains.description``. They are validated together in the on-set callback
 (finite, shapes, known names, solvable loop), so set them atomically. Default: the paper's
 design point (1000 ft/s, rho = 25, canard, rigid design through u0, n_z, theta, q).
+``velocity_ft_s`` (ft/s) is the airspeed the gains are for, set by the scheduler together
+with them.
+
+Reliability:
+
+- Bad ``/fsw/measurements`` (or ``/fsw/state``) and ``/fsw/pitch_rate_command`` samples (NaN
+  or inf, arrays that do not match ``name``, unknown, duplicate or missing names, a command
+  frame other than ``base_link_frd``, malformed stamps, stamps before the last accepted sample
+  or more than ``future_horizon`` s after it) are rejected before they touch the law's state,
+  counted by topic and kind and reported as WARN with the reason. The first sample may carry
+  any stamp >= 0 (a SAS may join a running plant).
+- Command loss: a sample waiting for its command longer than ``command_timeout`` s (wall) is
+  answered with theta_c = 0 and the SAS stops waiting for commands until one arrives (WARN).
+- Actuators: ``limits.position`` (rad) and ``limits.rate`` (rad/s), order (flaperon, canard)
+  as the plant's; commands beyond them are counted and reported as saturation (WARN); with
+  ``limits.enabled`` they are clipped exactly as the plant clips them (fsw_plant.actuators), so
+  the held u_{k-1} is what the plant applied.
+- Bumpless gain changes: new gains with the same names are blended linearly from the old ones
+  over ``blend_time`` s of sample time (fsw_sas.blend); a blend whose path passes through an
+  unstable frozen closed loop (flexible model at ``velocity_ft_s``) is refused in the on-set
+  callback. Before the first sample, and for gains with other names, the switch is immediate.
 """
 
 from __future__ import annotations
 
 import math
+import time
+from functools import lru_cache
 
+import control
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TwistStamped
@@ -28,15 +52,66 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
+from fsw_gust.sample_checks import (
+    NS_PER_S,
+    Rejection,
+    RejectionLog,
+    StampPolicy,
+    check_finite,
+    check_joint_arrays,
+    check_names,
+    classify_stamp,
+    stamp_to_ns,
+)
+from fsw_plant.actuators import (
+    DEFAULT_LIMITS,
+    ActuatorLimits,
+    apply_limits,
+    limit_values_problem,
+)
+from fsw_plant.model import SURFACES, VELOCITY_RANGE, linearize
 from fsw_plant.ros_runtime import DATA_QOS, OK, WARN, StopFlag, diagnostic_array, status
-from fsw_plant.ros_units import from_si, stamp_ns, to_si
+from fsw_plant.ros_units import from_si, to_si
+from fsw_sas.blend import BlendRefusedError, blend_fraction, require_stable_blend
 from fsw_sas.gain_sets import KNOWN_SIGNALS, KNOWN_SURFACES, design_gain_set
+from fsw_sas.implementation import ImplementationError, OutputFeedbackLaw
 from fsw_sas.sampled_data import DiscreteLaw, discrete_law
 
 GAIN_PARAMETERS = ("gains.surfaces", "gains.measurements", "gains.G_y", "gains.G_thetac",
                    "gains.feedthrough", "gains.description")
 FEEDBACK = {"output": "/fsw/measurements", "state": "/fsw/state"}
 COMMAND_TOPIC = "/fsw/pitch_rate_command"
+COMMAND_FRAME = "base_link_frd"
+#: Most commands kept for samples not yet received.
+MAX_COMMANDS = 1000
+
+
+@lru_cache(maxsize=16)
+def _frozen_plant(velocity_ft_s: float) -> control.StateSpace:
+    return linearize(velocity_ft_s, flexible=True)
+
+
+def continuous_law(values: dict[str, object]) -> OutputFeedbackLaw:
+    """The continuous law u = G_y y + G_thetac theta_c of checked ``gains.*`` values."""
+    surfaces = tuple(values["gains.surfaces"])
+    names = tuple(values["gains.measurements"])
+    G_y = np.asarray(values["gains.G_y"], dtype=float).reshape(len(surfaces), len(names))
+    return OutputFeedbackLaw(G_y=G_y, G_thetac=np.asarray(values["gains.G_thetac"], dtype=float),
+                             surfaces=surfaces, outputs=names)
+
+
+def blended_discrete_law(old: dict[str, object], new: dict[str, object], fraction: float
+                         ) -> DiscreteLaw:
+    """The sampled law of (1 - s) old + s new gains and feedthrough (same names; s in [0, 1])."""
+    m, p = len(new["gains.surfaces"]), len(new["gains.measurements"])
+
+    def mix(key: str, size: int) -> np.ndarray:
+        a = np.asarray(old[key] or np.zeros(size), dtype=float)
+        b = np.asarray(new[key] or np.zeros(size), dtype=float)
+        return (1.0 - fraction) * a + fraction * b
+
+    return discrete_law(mix("gains.G_y", m * p).reshape(m, p), mix("gains.G_thetac", m),
+                        mix("gains.feedthrough", m * p).reshape(p, m))
 
 
 def law_from_values(values: dict[str, object]) -> tuple[DiscreteLaw, tuple[str, ...],
@@ -90,24 +165,63 @@ class SasNode(Node):
         self.declare_parameter("feedback", "output", ParameterDescriptor(
             description="output: /fsw/measurements; state: /fsw/state (state feedback)",
             read_only=True, additional_constraints="one of: output, state"))
+        self.declare_parameter("velocity_ft_s", 1000.0, ParameterDescriptor(
+            description="airspeed the gains are for, ft/s (set with the gains by the "
+                        "scheduler); the frozen-loop check of a blend uses the model there"))
+        self.declare_parameter("blend_time", 0.5, ParameterDescriptor(
+            description="time over which new gains are blended in, s of sample time; 0 = "
+                        "switch at once"))
+        self.declare_parameter("command_timeout", 0.5, ParameterDescriptor(
+            description="wall time a sample waits for its pitch-rate command, s"))
+        self.declare_parameter("future_horizon", 1.0, ParameterDescriptor(
+            description="reject samples stamped more than this after the last accepted one, s"))
+        self.declare_parameter("limits.enabled", False, ParameterDescriptor(
+            description="clip the commands to limits.rate and limits.position as the plant does"))
+        self.declare_parameter("limits.position", DEFAULT_LIMITS.position.tolist(),
+                               ParameterDescriptor(description=(
+                                   "surface position limits +-, rad (flaperon, canard)")))
+        self.declare_parameter("limits.rate", DEFAULT_LIMITS.rate.tolist(), ParameterDescriptor(
+            description="surface rate limits +-, rad/s (flaperon, canard)"))
         feedback = self.get_parameter("feedback").value
         if feedback not in FEEDBACK:
             raise ValueError(f"feedback must be one of {tuple(FEEDBACK)}, got {feedback!r}")
         self.rejections = 0
         self.last_rejection = ""
         self.answered = 0
-        self._install({key: self.get_parameter(key).value for key in GAIN_PARAMETERS})
+        self.samples = RejectionLog((FEEDBACK[feedback], COMMAND_TOPIC))
+        self.command_lost = False
+        self.command_losses = 0
+        self.saturated = 0
+        self._saturated_since_report = 0
+        self.blends = 0
+        self.refused_blends = 0
+        self._blend: tuple[dict[str, object], dict[str, object]] | None = None
+        self._blend_start_ns: int | None = None
+        self._last_ns: int | None = None
+        self._pending_since = 0.0
+        self._configure()
+        self._values = {key: self.get_parameter(key).value for key in GAIN_PARAMETERS}
+        self._install(self._values)
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
         self._commands: dict[int, float] = {}
-        self._pending: JointState | None = None
+        self._pending: tuple[int, JointState] | None = None
         self._index_cache: tuple[tuple[str, ...], list[int]] | None = None
 
         self._pub = self.create_publisher(JointState, "/fsw/surfaces", DATA_QOS)
         self._pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.samples_topic = FEEDBACK[feedback]
         self.create_subscription(JointState, FEEDBACK[feedback], self._on_sample, DATA_QOS)
         self.create_subscription(TwistStamped, COMMAND_TOPIC, self._on_command, DATA_QOS)
         self.create_timer(1.0, self._publish_diagnostics)
+        self.create_timer(0.02, self._on_command_watchdog)
+
+    def _configure(self) -> None:
+        p = self.get_parameter
+        self.limits_enabled = bool(p("limits.enabled").value)
+        self.limits = ActuatorLimits(position=np.array(p("limits.position").value, dtype=float),
+                                     rate=np.array(p("limits.rate").value, dtype=float))
+        self._policy = StampPolicy.from_seconds(0.0, float(p("future_horizon").value))
 
     # -- gains --------------------------------------------------------------------------------
     def _install(self, values: dict[str, object]) -> None:
@@ -125,21 +239,94 @@ class SasNode(Node):
         return values
 
     def _validate(self, params: list[Parameter]) -> SetParametersResult:
+        for param in params:
+            reason = _parameter_problem(param.name, param.value)
+            if reason:
+                self.rejections += 1
+                self.last_rejection = reason
+                self.get_logger().warning(f"rejected parameter: {reason}")
+                return SetParametersResult(successful=False, reason=reason)
         if not any(p.name in GAIN_PARAMETERS for p in params):
             return SetParametersResult(successful=True)
         try:
-            law_from_values(self._merged(params))
-        except (ValueError, TypeError) as err:
+            values = self._merged(params)
+            law_from_values(values)
+            if self._blends(values):
+                velocity = next((float(p.value) for p in params if p.name == "velocity_ft_s"),
+                                float(self.get_parameter("velocity_ft_s").value))
+                require_stable_blend(_frozen_plant(velocity), continuous_law(self._values),
+                                     continuous_law(values))
+        except BlendRefusedError as err:
+            self.refused_blends += 1
+            self.rejections += 1
+            self.last_rejection = f"{err} (at {velocity:g} ft/s)"
+            self.get_logger().warning(f"rejected gains: {self.last_rejection}")
+            return SetParametersResult(successful=False, reason=self.last_rejection)
+        except (ValueError, TypeError, ImplementationError) as err:
             self.rejections += 1
             self.last_rejection = str(err)
             self.get_logger().warning(f"rejected gains: {err}")
             return SetParametersResult(successful=False, reason=str(err))
         return SetParametersResult(successful=True)
 
+    def _blends(self, values: dict[str, object]) -> bool:
+        """Whether a change to ``values`` is blended in (else it switches at once)."""
+        return (float(self.get_parameter("blend_time").value) > 0.0 and self.answered > 0
+                and tuple(values["gains.surfaces"]) == self.surfaces
+                and tuple(values["gains.measurements"]) == self.names)
+
     def _apply(self, params: list[Parameter]) -> None:
+        self._configure()
         if any(p.name in GAIN_PARAMETERS for p in params):
-            self._install({key: self.get_parameter(key).value for key in GAIN_PARAMETERS})
+            values = {key: self.get_parameter(key).value for key in GAIN_PARAMETERS}
+            if self._blends(values):
+                old = self._current_values()
+                self._blend, self._blend_start_ns = (old, values), None
+                self.blends += 1
+                self._values = values
+                self.description = str(values["gains.description"])
+                self.get_logger().info(f"blending over {self.get_parameter('blend_time').value}"
+                                       f" s to: {self.description}")
+                return
+            self._blend = None
+            self._values = values
+            self._install(values)
             self.get_logger().info(f"gains now: {self.description}")
+
+    def _current_values(self) -> dict[str, object]:
+        """The gains in force now (mid-blend: the blend at its current fraction)."""
+        if self._blend is None:
+            return dict(self._values)
+        old, new = self._blend
+        s = self._fraction(self._last_ns or 0)
+        out = dict(new)
+        for key in ("gains.G_y", "gains.G_thetac", "gains.feedthrough"):
+            size = len(new["gains.G_y"]) if key != "gains.G_thetac" else len(new["gains.surfaces"])
+            a = np.asarray(old[key] or np.zeros(size), dtype=float)
+            b = np.asarray(new[key] or np.zeros(size), dtype=float)
+            out[key] = ((1.0 - s) * a + s * b).tolist()
+        return out
+
+    def _fraction(self, t_ns: int) -> float:
+        if self._blend_start_ns is None:
+            return 0.0
+        return blend_fraction((t_ns - self._blend_start_ns) / NS_PER_S,
+                              float(self.get_parameter("blend_time").value))
+
+    def _law_at(self, t_ns: int) -> DiscreteLaw:
+        """The law for the sample at ``t_ns``: the blend's, or the installed one."""
+        if self._blend is None:
+            return self.law
+        if self._blend_start_ns is None:
+            self._blend_start_ns = t_ns
+        s = self._fraction(t_ns)
+        old, new = self._blend
+        if s >= 1.0:
+            self._blend = None
+            self._install(new)
+            self.get_logger().info(f"gains now: {self.description}")
+            return self.law
+        return blended_discrete_law(old, new, s)
 
     # -- samples ------------------------------------------------------------------------------
     def _indices(self, names: tuple[str, ...]) -> list[int]:
@@ -150,51 +337,152 @@ class SasNode(Node):
             self._index_cache = (names, [names.index(y) for y in self.names])
         return self._index_cache[1]
 
+    def _reject(self, topic: str, rejection: Rejection) -> None:
+        line = self.samples.add(topic, rejection)
+        self.get_logger().warning(f"rejected {line}", throttle_duration_sec=1.0)
+
+    def _check_stamp(self, stamp) -> tuple[int, str] | Rejection:
+        t_ns = stamp_to_ns(stamp.sec, stamp.nanosec)
+        if isinstance(t_ns, Rejection):
+            return t_ns
+        if self._last_ns is None:
+            return t_ns, "new"
+        verdict = classify_stamp(t_ns, self._last_ns, self._policy)
+        return verdict if isinstance(verdict, Rejection) else (t_ns, verdict)
+
     def _on_command(self, msg: TwistStamped) -> None:
-        stamp = stamp_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
-        self._commands[stamp] = msg.twist.angular.y
+        twist = msg.twist
+        problem = check_finite("twist", (twist.linear.x, twist.linear.y, twist.linear.z,
+                                         twist.angular.x, twist.angular.y, twist.angular.z))
+        if problem is None and msg.header.frame_id != COMMAND_FRAME:
+            problem = Rejection("malformed",
+                                f"frame_id {msg.header.frame_id!r} is not {COMMAND_FRAME}")
+        verdict = self._check_stamp(msg.header.stamp)
+        if problem is None and isinstance(verdict, Rejection):
+            problem = verdict
+        if problem is not None:
+            self._reject(COMMAND_TOPIC, problem)
+            return
+        stamp = verdict[0]
+        if self.command_lost:
+            self.command_lost = False
+            self.get_logger().info("pitch-rate commands are back")
+        if len(self._commands) >= MAX_COMMANDS:
+            self._commands.pop(min(self._commands))
+        self._commands[stamp] = twist.angular.y
         pending = self._pending
-        if pending is not None and stamp_ns(pending.header.stamp.sec,
-                                            pending.header.stamp.nanosec) == stamp:
+        if pending is not None and pending[0] == stamp:
             self._pending = None
-            self._answer(pending, self._commands.pop(stamp))
+            self._answer(pending[1], pending[0], self._commands.pop(stamp))
 
     def _on_sample(self, msg: JointState) -> None:
-        stamp = stamp_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
+        topic = self.samples_topic
+        problem = (check_joint_arrays(msg.name, msg.position, msg.velocity, msg.effort)
+                   or check_names(msg.name, KNOWN_SIGNALS, self.names))
+        verdict = problem or self._check_stamp(msg.header.stamp)
+        if isinstance(verdict, Rejection):
+            self._reject(topic, verdict)
+            return
+        stamp = verdict[0]
+        self._last_ns = stamp
         for old in [s for s in self._commands if s < stamp]:
             del self._commands[old]
         theta_c = self._commands.pop(stamp, None)
         if theta_c is None:
-            if self.count_publishers(COMMAND_TOPIC) > 0:
-                self._pending = msg
+            if not self.command_lost and self.count_publishers(COMMAND_TOPIC) > 0:
+                self._pending = (stamp, msg)
+                self._pending_since = time.monotonic()
                 return
             theta_c = 0.0
-        self._answer(msg, theta_c)
+        self._pending = None
+        self._answer(msg, stamp, theta_c)
 
-    def _answer(self, msg: JointState, theta_c: float) -> None:
-        try:
-            index = self._indices(tuple(msg.name))
-        except KeyError as err:
-            self.get_logger().error(str(err), throttle_duration_sec=1.0)
+    def _on_command_watchdog(self) -> None:
+        if self._pending is None:
             return
-        names = self.names
-        y = from_si(names, [msg.position[i] for i in index])
-        if not math.isfinite(theta_c) or not np.all(np.isfinite(y)):
-            self.get_logger().error("non-finite input ignored", throttle_duration_sec=1.0)
+        waited = time.monotonic() - self._pending_since
+        if waited < float(self.get_parameter("command_timeout").value):
             return
-        u = self.law.command(y, self.u_prev, theta_c)
+        stamp, msg = self._pending
+        self._pending = None
+        self.command_lost = True
+        self.command_losses += 1
+        self.get_logger().warning(f"no pitch-rate command for t = {stamp * 1e-9:.6f} s after "
+                                  f"{waited:.3f} s: theta_c = 0 until commands arrive")
+        self._answer(msg, stamp, 0.0)
+
+    def _answer(self, msg: JointState, stamp: int, theta_c: float) -> None:
+        index = self._indices(tuple(msg.name))
+        y = from_si(self.names, [msg.position[i] for i in index])
+        law = self._law_at(stamp)
+        u = law.command(y, self.u_prev, theta_c)
+        u = self._limit(u, stamp)
         self.u_prev = u
+        self._last_answer_ns = stamp
         out = JointState(name=list(self.surfaces), position=to_si(self.surfaces, u).tolist())
         out.header.stamp = msg.header.stamp
         self._pub.publish(out)
         self.answered += 1
 
+    def _limit(self, u: np.ndarray, stamp: int) -> np.ndarray:
+        """Count (and with limits.enabled clip) commands beyond the actuator limits."""
+        previous = getattr(self, "_last_answer_ns", None)
+        dt = (stamp - previous) / NS_PER_S if previous is not None else 0.0
+        cols = [SURFACES.index(name) for name in self.surfaces]
+        limits = ActuatorLimits(position=self.limits.position[cols],
+                                rate=self.limits.rate[cols])
+        if dt > 0.0:
+            result = apply_limits(u, self.u_prev, dt, limits)
+            saturated, applied = result.saturated, result.applied
+        else:
+            saturated = bool(np.any(np.abs(u) > limits.position))
+            applied = np.clip(u, -limits.position, limits.position)
+        if saturated:
+            self.saturated += 1
+            self._saturated_since_report += 1
+        return applied if self.limits_enabled else u
+
     def _publish_diagnostics(self) -> None:
-        level = WARN if self.rejections else OK
-        message = f"gains: {self.description}"
+        level, message = OK, f"gains: {self.description}"
+        if self.samples.since_report:
+            level = WARN
+            message = (f"rejected {self.samples.since_report} samples since the last report; "
+                       f"last: {self.samples.last}")
+        elif self._saturated_since_report:
+            level = WARN
+            message = f"surface saturation on {self._saturated_since_report} commands"
+        elif self.command_lost:
+            level, message = WARN, "no pitch-rate commands: theta_c = 0"
+        elif self.rejections:
+            level = WARN
+        self.samples.reported()
+        self._saturated_since_report = 0
         self._pub_diag.publish(diagnostic_array(self, [status(self, level, message, {
             "active_gain_set": self.description, "answered": self.answered,
-            "rejected_gain_sets": self.rejections, "last_rejection": self.last_rejection})]))
+            "velocity_ft_s": self.get_parameter("velocity_ft_s").value,
+            "blending": self._blend is not None, "blends": self.blends,
+            "refused_blends": self.refused_blends, "saturated_commands": self.saturated,
+            "limits_enabled": self.limits_enabled, "command_lost": self.command_lost,
+            "command_losses": self.command_losses,
+            "rejected_gain_sets": self.rejections, "last_rejection": self.last_rejection,
+            **self.samples.values()})]))
+
+
+def _parameter_problem(name: str, value: object) -> str:
+    """Why ``value`` is not acceptable for the non-gain parameter ``name`` ('' if it is)."""
+    if name == "velocity_ft_s" and not (isinstance(value, float)
+                                        and VELOCITY_RANGE[0] <= value <= VELOCITY_RANGE[1]):
+        return (f"velocity_ft_s must be a float in [{VELOCITY_RANGE[0]:g}, "
+                f"{VELOCITY_RANGE[1]:g}] ft/s, got {value!r}")
+    if name in ("blend_time", "command_timeout", "future_horizon"):
+        low_ok = value >= 0.0 if name == "blend_time" else value > 0.0
+        if not (isinstance(value, float) and math.isfinite(value) and low_ok):
+            return f"{name} must be a finite float {'>=' if name == 'blend_time' else '>'} 0 s"
+    if name == "limits.enabled" and not isinstance(value, bool):
+        return "limits.enabled must be a bool"
+    if name in ("limits.position", "limits.rate"):
+        return limit_values_problem(name, value, len(SURFACES))
+    return ""
 
 
 def main(args: list[str] | None = None) -> int:

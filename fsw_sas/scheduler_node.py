@@ -13,21 +13,32 @@ Blocking on another node's service from inside a service callback deadlocks when
 share this process's executor, so for nodes given in ``local_nodes`` (same process) the same
 atomic parameter call is made on the node object; other nodes are reached through their
 rcl_interfaces services from a private helper node spun on its own executor.
+
+The pushed parameters include the SAS's ``velocity_ft_s`` (the velocity of the gains, used
+there for the frozen-loop check of a blend). ``rho``, ``gamma``, ``beta`` and ``tau_n`` may be
+changed at run time (checked in the on-set callback); the next reload synthesizes the schedule
+again and, if that fails (e.g. no stabilizing Riccati solution), answers success = false with
+the reason and leaves the SAS's gains alone. ``velocity_ft_s`` must lie in the model's envelope
+(100-3000 ft/s); a velocity off the schedule's grid is refused at reload. A ``schedule_file``
+that cannot be read (corrupt, truncated, mistyped field) stops the node at start-up with one
+line naming the file and field.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rcl_interfaces.srv import GetParameters, SetParametersAtomically
 from rclpy.context import Context
 from rclpy.node import Node
 from rclpy.parameter import Parameter, parameter_value_to_python
 from std_srvs.srv import Trigger
 
+from fsw_plant.model import VELOCITY_RANGE
 from fsw_plant.ros_runtime import StopFlag, make_executor
 from fsw_sas.gain_sets import (
-    load_schedule,
     scheduled_gain_set,
     synthesize_flexible_schedule,
 )
@@ -58,7 +69,8 @@ class GainSchedulerNode(Node):
                                  ("gamma", 0.0, "flaperon weight gamma"),
                                  ("beta", 1.0, "canard weight beta"),
                                  ("tau_n", 0.2, "stick Gauss-Markov time constant, s")):
-            self.declare_parameter(key, value, d(description=text, read_only=True))
+            self.declare_parameter(key, value, d(description=text + "; a change is synthesized "
+                                                 "at the next reload"))
         self.declare_parameter("schedule_file", "", d(
             description="JSON schedule to load instead of synthesizing", read_only=True))
         self.declare_parameter("save_file", "", d(
@@ -69,11 +81,17 @@ class GainSchedulerNode(Node):
         self.schedule: GainSchedule | None = None
         self.schedule_error = ""
         self.source = ""
-        try:
+        self._stale = False
+        if self.get_parameter("schedule_file").value:
             self.schedule = self._make_schedule()
-        except (SynthesisError, ValueError, OSError, KeyError) as err:
-            self.schedule_error = f"no schedule: {err}"
-            self.get_logger().error(self.schedule_error)
+        else:
+            try:
+                self.schedule = self._make_schedule()
+            except (SynthesisError, ValueError) as err:
+                self.schedule_error = f"no schedule: {err}"
+                self.get_logger().error(self.schedule_error)
+        self.add_on_set_parameters_callback(self._validate)
+        self.add_post_set_parameters_callback(self._changed)
         save = self.get_parameter("save_file").value
         if save and self.schedule is not None:
             self.schedule.save(save)
@@ -87,7 +105,7 @@ class GainSchedulerNode(Node):
         path = p("schedule_file").value
         if path:
             self.source = f"schedule {path}"
-            return load_schedule(path)
+            return GainSchedule.load(path)
         grid = np.asarray(p("grid_ft_s").value, dtype=float)
         weights = {k: float(p(k).value) for k in ("rho", "gamma", "beta", "tau_n")}
         if p("flexible_design").value:
@@ -95,6 +113,32 @@ class GainSchedulerNode(Node):
             return synthesize_flexible_schedule(grid, **weights)
         self.source = "rigid schedule"
         return synthesize_schedule(grid, **weights)
+
+    def _validate(self, params: list[Parameter]) -> SetParametersResult:
+        for param in params:
+            reason = _parameter_problem(param.name, param.value)
+            if reason:
+                self.get_logger().warning(f"rejected parameter: {reason}")
+                return SetParametersResult(successful=False, reason=reason)
+        values = {k: self.get_parameter(k).value for k in ("gamma", "beta")}
+        values.update({p.name: p.value for p in params if p.name in values})
+        if values["gamma"] == 0.0 and values["beta"] == 0.0:
+            return SetParametersResult(successful=False,
+                                       reason="gamma and beta must not both be 0 (no surface)")
+        return SetParametersResult(successful=True)
+
+    def _changed(self, params: list[Parameter]) -> None:
+        if any(p.name in ("rho", "gamma", "beta", "tau_n") for p in params):
+            self._stale = True
+
+    def _current_schedule(self) -> GainSchedule:
+        """The schedule, synthesized again first if the weights changed (errors raised)."""
+        if self._stale and not self.get_parameter("schedule_file").value:
+            self.schedule = self._make_schedule()
+            self._stale = False
+        if self.schedule is None:
+            raise ValueError(self.schedule_error)
+        return self.schedule
 
     def _call(self, srv_type, node_name: str, suffix: str, request):
         client = self._helper.create_client(srv_type, f"/{node_name}/{suffix}")
@@ -133,11 +177,10 @@ class GainSchedulerNode(Node):
 
     def _on_reload(self, _request: Trigger.Request, response: Trigger.Response):
         try:
-            if self.schedule is None:
-                raise ValueError(self.schedule_error)
+            schedule = self._current_schedule()
             velocity = self._velocity()
-            gains = scheduled_gain_set(self.schedule, velocity, self.source)
-            ok, reason = self._push(gains.parameters())
+            gains = scheduled_gain_set(schedule, velocity, self.source)
+            ok, reason = self._push({**gains.parameters(), "velocity_ft_s": float(velocity)})
         except (ValueError, SynthesisError, TimeoutError, np.linalg.LinAlgError) as err:
             response.success, response.message = False, str(err)
         else:
@@ -154,6 +197,20 @@ class GainSchedulerNode(Node):
         self._helper_executor.shutdown(timeout_sec=1.0)
         self._helper.destroy_node()
         super().destroy_node()
+
+
+def _parameter_problem(name: str, value: object) -> str:
+    """Why ``value`` is not acceptable for the scheduler parameter ``name`` ('' if it is)."""
+    number = isinstance(value, float) and math.isfinite(value)
+    if name == "velocity_ft_s" and not (number and VELOCITY_RANGE[0] <= value
+                                        <= VELOCITY_RANGE[1]):
+        return (f"velocity_ft_s must be a float in the model's envelope [{VELOCITY_RANGE[0]:g}, "
+                f"{VELOCITY_RANGE[1]:g}] ft/s, got {value!r}")
+    if name in ("rho", "tau_n") and not (number and value > 0.0):
+        return f"{name} must be a finite float > 0, got {value!r}"
+    if name in ("gamma", "beta") and not (number and value >= 0.0):
+        return f"{name} must be a finite float >= 0, got {value!r}"
+    return ""
 
 
 def main(args: list[str] | None = None) -> int:
