@@ -69,6 +69,9 @@ def _read_json(path: Path) -> dict:
         text = path.read_text()
     except OSError as err:
         raise DataFileError(f"{path}: cannot read: {err.strerror}") from None
+    except UnicodeDecodeError as err:
+        raise DataFileError(f"{path}: not valid JSON (not UTF-8 text: {err.reason} at byte "
+                            f"{err.start})") from None
     try:
         data = json.loads(text)
     except json.JSONDecodeError as err:

@@ -105,7 +105,7 @@ def run(factories: Sequence[Callable[[Context, StopFlag], Node]], executor_kind:
             for make in factories:
                 nodes.append(make(context, stop))
         except (ValueError, ParameterException) as err:
-            print(f"{sys.argv[0]}: cannot start: {err}", file=sys.stderr)
+            print(f"cannot start: {err}", file=sys.stderr)
             return 2
         executor = make_executor(executor_kind, context)
         for node in nodes:
