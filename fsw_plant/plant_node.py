@@ -514,6 +514,8 @@ class PlantNode(Node):
                 self.started_at = time.monotonic()
                 self._publish_sample()
                 return
+            if not missing:
+                return
             waited, what = now - self._created, " and ".join(missing)
         else:
             waited = now - self._last_publish

@@ -175,6 +175,8 @@ class SasNode(Node):
             description="wall time a sample waits for its pitch-rate command, s"))
         self.declare_parameter("future_horizon", 1.0, ParameterDescriptor(
             description="reject samples stamped more than this after the last accepted one, s"))
+        self.declare_parameter("dt", 0.001, ParameterDescriptor(
+            description="the plant's sample time, s (for the rate limits)", read_only=True))
         self.declare_parameter("limits.enabled", False, ParameterDescriptor(
             description="clip the commands to limits.rate and limits.position as the plant does"))
         self.declare_parameter("limits.position", DEFAULT_LIMITS.position.tolist(),
@@ -218,6 +220,9 @@ class SasNode(Node):
 
     def _configure(self) -> None:
         p = self.get_parameter
+        self.dt = float(p("dt").value)
+        if not (math.isfinite(self.dt) and self.dt > 0.0):
+            raise ValueError(f"dt must be a finite time > 0 s, got {self.dt!r}")
         self.limits_enabled = bool(p("limits.enabled").value)
         self.limits = ActuatorLimits(position=np.array(p("limits.position").value, dtype=float),
                                      rate=np.array(p("limits.rate").value, dtype=float))
@@ -416,31 +421,23 @@ class SasNode(Node):
         y = from_si(self.names, [msg.position[i] for i in index])
         law = self._law_at(stamp)
         u = law.command(y, self.u_prev, theta_c)
-        u = self._limit(u, stamp)
+        u = self._limit(u)
         self.u_prev = u
-        self._last_answer_ns = stamp
         out = JointState(name=list(self.surfaces), position=to_si(self.surfaces, u).tolist())
         out.header.stamp = msg.header.stamp
         self._pub.publish(out)
         self.answered += 1
 
-    def _limit(self, u: np.ndarray, stamp: int) -> np.ndarray:
+    def _limit(self, u: np.ndarray) -> np.ndarray:
         """Count (and with limits.enabled clip) commands beyond the actuator limits."""
-        previous = getattr(self, "_last_answer_ns", None)
-        dt = (stamp - previous) / NS_PER_S if previous is not None else 0.0
         cols = [SURFACES.index(name) for name in self.surfaces]
         limits = ActuatorLimits(position=self.limits.position[cols],
                                 rate=self.limits.rate[cols])
-        if dt > 0.0:
-            result = apply_limits(u, self.u_prev, dt, limits)
-            saturated, applied = result.saturated, result.applied
-        else:
-            saturated = bool(np.any(np.abs(u) > limits.position))
-            applied = np.clip(u, -limits.position, limits.position)
-        if saturated:
+        result = apply_limits(u, self.u_prev, self.dt, limits)
+        if result.saturated:
             self.saturated += 1
             self._saturated_since_report += 1
-        return applied if self.limits_enabled else u
+        return result.applied if self.limits_enabled else u
 
     def _publish_diagnostics(self) -> None:
         level, message = OK, f"gains: {self.description}"

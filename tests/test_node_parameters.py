@@ -101,7 +101,7 @@ def _reload(executor, client: Node) -> Trigger.Response:
 
 
 def test_failed_reload_keeps_the_sas_gains(nodes):
-    plant, sas, scheduler, client, executor = nodes
+    _, sas, scheduler, client, executor = nodes
     good = _reload(executor, client)
     assert good.success, good.message
     kept = {k: sas.get_parameter(k).value for k in ("gains.G_y", "gains.description")}

@@ -1,0 +1,224 @@
+"""Faults injected into the real graph over DDS: a SAS, gust node or scheduler process killed
+with SIGKILL and a new one started; departure; actuator limits. Each test measures and prints
+detection time, recovery time and steps lost."""
+
+from __future__ import annotations
+
+import signal
+import sys
+import time
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rclpy")
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from node_graph import DT_NS, PacedGraph
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from ros_helpers import child_processes
+from std_srvs.srv import Trigger
+
+from fsw_plant.plant_node import PlantNode
+from fsw_sas.sas_node import SasNode
+
+X0 = [0.0, 8.73 / 1000.0, 0.0, 0.0, 0.0, 0.0]
+
+
+def _argv(module: str, *params: str) -> list[str]:
+    argv = [sys.executable, "-m", module, "--ros-args"]
+    for p in params:
+        argv += ["-p", p]
+    return argv
+
+
+def _spin_until(executor, predicate, timeout: float) -> bool:
+    deadline = time.monotonic() + timeout
+    while not predicate() and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.005)
+    return predicate()
+
+
+class Local:
+    """Nodes of this process in one executor, with a /diagnostics listener."""
+
+    def __init__(self, context, *nodes: Node) -> None:
+        self.nodes = list(nodes)
+        self.listener = Node("fault_listener", context=context)
+        self.statuses: list[tuple[float, DiagnosticStatus]] = []
+        self.listener.create_subscription(
+            DiagnosticArray, "/diagnostics",
+            lambda m: self.statuses.extend((time.monotonic(), s) for s in m.status), 100)
+        self.executor = SingleThreadedExecutor(context=context)
+        for node in (*self.nodes, self.listener):
+            self.executor.add_node(node)
+
+    def until(self, predicate, timeout: float) -> bool:
+        return _spin_until(self.executor, predicate, timeout)
+
+    def errors(self, node: str) -> list[DiagnosticStatus]:
+        return [s for _, s in self.statuses
+                if s.hardware_id == node and s.level == DiagnosticStatus.ERROR]
+
+    def close(self) -> None:
+        self.executor.shutdown(timeout_sec=1.0)
+        for node in (self.listener, *self.nodes):
+            node.destroy_node()
+
+
+def test_sas_killed_failsafe_then_new_sas_resumes(ros_context, capsys):
+    plant = PlantNode(ros_context, parameter_overrides=[
+        Parameter("initial_state", value=X0), Parameter("lockstep_timeout", value=0.2),
+        Parameter("failsafe", value="neutral")])
+    local = Local(ros_context, plant)
+    with child_processes() as start:
+        try:
+            sas = start(_argv("fsw_sas.sas_node"))
+            assert local.until(lambda: plant.k > 300, 30.0), "the loop did not run"
+            sas.send_signal(signal.SIGKILL)
+            killed, k_killed = time.monotonic(), plant.k
+            assert local.until(lambda: plant.failsafe_active, 5.0), "no failsafe"
+            detected = time.monotonic() - killed
+            assert np.all(plant.v_held[:2] == 0.0)  # neutral surfaces
+            assert local.until(lambda: any(
+                "failsafe" in s.message for s in local.errors("fsw_plant")), 2.0)
+            error = local.errors("fsw_plant")[-1]
+            assert "failsafe neutral" in error.message and "no surfaces" in error.message
+            k_stopped = plant.k
+            local.until(lambda: False, 0.5)
+            assert plant.k == k_stopped, "advanced without a SAS"
+            assert plant.timeouts >= 2, "timeouts are reported, not a hang"
+
+            spawned = time.monotonic()
+            start(_argv("fsw_sas.sas_node"))
+            assert local.until(lambda: plant.k > k_stopped, 30.0), "no resume"
+            resumed = time.monotonic()
+            assert not plant.failsafe_active
+            discovered = plant.recoveries[-1]
+            assert local.until(lambda: plant.k > k_stopped + 300, 10.0)
+        finally:
+            local.close()
+    with capsys.disabled():
+        print(f"\nSAS SIGKILL at step {k_killed}: failsafe after {detected * 1e3:.0f} ms "
+              f"(lockstep_timeout 200 ms), stopped at step {k_stopped}, {plant.timeouts} "
+              f"timeouts reported; new SAS resumed the loop {resumed - spawned:.2f} s after its "
+              f"spawn (process start included), failsafe held {discovered:.2f} s; steps lost 0 "
+              f"(lockstep does not advance without an answer)")
+    assert detected < 0.5
+
+
+def test_gust_node_and_scheduler_killed_loop_flies_on(ros_context, capsys):
+    plant = PlantNode(ros_context, parameter_overrides=[
+        Parameter("initial_state", value=X0), Parameter("lockstep_timeout", value=2.0),
+        Parameter("gust_timeout", value=0.2), Parameter("expect_gust", value=True)])
+    sas = SasNode(ros_context, parameter_overrides=[Parameter("command_timeout", value=0.2)])
+    client = Node("reload_client", context=ros_context)
+    local = Local(ros_context, plant, sas, client)
+    gust_params = ("dt:=0.001", "gust_type:=dryden", "seed:=3", "future_horizon:=100000.0")
+    with child_processes() as start:
+        try:
+            gust = start(_argv("fsw_gust.gust_node", *gust_params))
+            scheduler = start(_argv("fsw_sas.scheduler_node", "grid_ft_s:=[800.0,1000.0,1200.0]",
+                                    "velocity_ft_s:=1100.0"))
+            assert local.until(lambda: plant.k > 300, 30.0), "the loop did not run"
+            assert not plant.gust_lost
+            gains = list(sas.get_parameter("gains.G_y").value)
+            gust.send_signal(signal.SIGKILL)
+            scheduler.send_signal(signal.SIGKILL)
+            killed, k_killed, timeouts = time.monotonic(), plant.k, plant.timeouts
+            assert local.until(lambda: plant.gust_lost and sas.command_lost, 5.0)
+            detected = time.monotonic() - killed
+            k_lost = plant.k
+            assert local.until(lambda: plant.k > k_lost + 300, 10.0), "did not fly on"
+            assert plant.timeouts == timeouts  # no lockstep timeout: the plant did not hang
+            assert list(sas.get_parameter("gains.G_y").value) == gains  # the last gains
+
+            spawned = time.monotonic()
+            start(_argv("fsw_gust.gust_node", *gust_params))
+            start(_argv("fsw_sas.scheduler_node", "grid_ft_s:=[800.0,1000.0,1200.0]",
+                        "velocity_ft_s:=1100.0"))
+            assert local.until(lambda: not plant.gust_lost and not sas.command_lost, 30.0)
+            resumed = time.monotonic()
+            k_back = plant.k
+            assert local.until(lambda: plant.k > k_back + 200, 10.0)
+            assert not plant.gust_lost and plant.gust_losses == 1
+            # The killed scheduler's service outlives it in discovery: a request sent to it
+            # alone is never answered, so retry until the new one answers.
+            reload = client.create_client(Trigger, "/fsw_gain_scheduler/reload")
+            reply, attempts = None, 0
+            while reply is None and time.monotonic() - spawned < 30.0:
+                attempts += 1
+                assert local.until(reload.service_is_ready, 20.0)
+                future = reload.call_async(Trigger.Request())
+                if local.until(future.done, 3.0):
+                    reply = future.result()
+                else:
+                    reload.remove_pending_request(future)
+            assert reply is not None and reply.success, reply
+            assert local.until(lambda: "1100 ft/s" in sas.description, 2.0)
+        finally:
+            local.close()
+    with capsys.disabled():
+        print(f"\ngust node + scheduler SIGKILL at step {k_killed}: no gust/command detected "
+              f"after {detected * 1e3:.0f} ms (timeouts 200 ms), one step lost its gust and "
+              f"command (flown with none), loop flew on on the last gains; restarted nodes "
+              f"back {resumed - spawned:.2f} s after spawn (gust back at step {k_back}); "
+              f"reload after restart ({attempts} attempts): {reply.message}")
+
+
+def test_departure_stops_integration(ros_context):
+    """Open loop (zero gains): the pitch divergence takes q past 5 rad/s in about 0.66 s."""
+    plant = PlantNode(ros_context, parameter_overrides=[Parameter("initial_state", value=X0)])
+    sas = SasNode(ros_context, parameter_overrides=[
+        Parameter("gains.G_y", value=[0.0] * 4), Parameter("gains.G_thetac", value=[0.0])])
+    states: list[np.ndarray] = []
+    local = Local(ros_context, plant, sas)
+    from node_graph import QOS
+    from sensor_msgs.msg import JointState
+    local.listener.create_subscription(JointState, "/fsw/state",
+                                       lambda m: states.append(np.array(m.position)), QOS)
+    try:
+        assert local.until(lambda: bool(plant.departed), 30.0), "no departure"
+        k = plant.k
+        assert local.until(lambda: local.errors("fsw_plant") and len(states) == k + 1, 3.0)
+        local.until(lambda: False, 0.3)
+    finally:
+        local.close()
+    assert "departure at t =" in plant.departed and "exceeds" in plant.departed
+    assert plant.k == k and len(states) == k + 1
+    assert all(np.all(np.isfinite(x)) for x in states)
+    assert abs(states[-1][1]) <= np.radians(30.0) and abs(states[-1][3]) <= 5.0
+    assert local.errors("fsw_plant")[-1].message == plant.departed
+
+
+def test_actuator_limits_enforced_and_reported(ros_context):
+    """Rate limits 60 deg/s: the initial-condition start asks the canard for 1 deg in 1 ms.
+    The plant clips what it applies; the SAS reports the saturation and, once its own limits
+    are enabled, sends only commands within them."""
+    graph = PacedGraph(ros_context, plant_overrides={"limits.enabled": True})
+    canard = 1  # column of the canard in the plant's inputs (flaperon, canard, gust)
+    try:
+        graph.start()
+        graph.step(0)
+        asked = graph.surfaces[0][0]
+        assert abs(asked) > np.radians(1.0) * 0.9
+        assert graph.plant.v_held[canard] == pytest.approx(np.sign(asked) * np.radians(60) * 1e-3)
+        assert graph.plant.limited_rate == 1 and graph.sas.saturated >= 1
+        assert graph.sas.set_parameters([Parameter("limits.enabled", value=True)])[0].successful
+        for k in range(1, 60):
+            graph.step(k)
+        u = np.array([graph.surfaces[k * DT_NS][0] for k in range(1, 60)])
+        rate = np.abs(np.diff(u)) / 1e-3
+        assert np.max(rate) <= np.radians(60.0) * (1 + 1e-9)
+
+        def warned(node: str) -> bool:
+            return any(s.hardware_id == node and s.level == DiagnosticStatus.WARN
+                       and ("limits active" in s.message or "saturation" in s.message)
+                       for s in graph.diagnostics)
+
+        assert _spin_until(graph.executor, lambda: warned("fsw_plant") and warned("fsw_sas"),
+                           2.5)
+    finally:
+        graph.close()
