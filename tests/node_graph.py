@@ -61,7 +61,9 @@ class PacedGraph:
     """Plant + SAS + probe (gust and stick source, recorder, bad-input publisher)."""
 
     def __init__(self, context, plant_overrides: dict | None = None,
-                 sas_overrides: dict | None = None) -> None:
+                 sas_overrides: dict | None = None, signals: bool = True) -> None:
+        """``signals``: the probe sends gust_ft_s(k) and theta_c(k); else zeros."""
+        self.signals = signals
         plant_values = {"velocity_ft_s": VELOCITY, "dt": DT, "initial_state": X0,
                         "expect_gust": True, "lockstep_timeout": 5.0, "gust_timeout": 5.0,
                         "start_delay": 0.1, **(plant_overrides or {})}
@@ -110,11 +112,11 @@ class PacedGraph:
         """Publish the good gust and command of step k."""
         gust = Vector3Stamped()
         gust.header.frame_id = "base_link"
-        gust.vector.z = gust_to_si(gust_ft_s(k))
+        gust.vector.z = gust_to_si(gust_ft_s(k)) if self.signals else 0.0
         stamp(gust, k * DT_NS)
         command = TwistStamped()
         command.header.frame_id = "base_link_frd"
-        command.twist.angular.y = theta_c(k)
+        command.twist.angular.y = theta_c(k) if self.signals else 0.0
         stamp(command, k * DT_NS)
         self.command.publish(command)
         self.gust.publish(gust)
@@ -127,9 +129,10 @@ class PacedGraph:
 
     def reference(self, n: int):
         """The offline sampled loop over n steps with the probe's gust and command."""
+        scale = 1.0 if self.signals else 0.0
         return sampled_loop(VELOCITY, True, GAINS, DT, n, x0=np.array(X0),
-                            gust_ft_s=np.array([gust_ft_s(k) for k in range(n)]),
-                            theta_c=np.array([theta_c(k) for k in range(n)]))
+                            gust_ft_s=scale * np.array([gust_ft_s(k) for k in range(n)]),
+                            theta_c=scale * np.array([theta_c(k) for k in range(n)]))
 
     def recorded(self, n: int) -> np.ndarray:
         return np.array([self.states[k * DT_NS] for k in range(n + 1)])
