@@ -259,7 +259,8 @@ class SasNode(Node):
             if self._blends(values):
                 velocity = next((float(p.value) for p in params if p.name == "velocity_ft_s"),
                                 float(self.get_parameter("velocity_ft_s").value))
-                require_stable_blend(_frozen_plant(velocity), continuous_law(self._values),
+                require_stable_blend(_frozen_plant(velocity),
+                                     continuous_law(self._current_values()),
                                      continuous_law(values))
         except BlendRefusedError as err:
             self.refused_blends += 1

@@ -222,3 +222,34 @@ def test_actuator_limits_enforced_and_reported(ros_context):
                            2.5)
     finally:
         graph.close()
+
+
+def test_realtime_watchdog_counts_missed_ticks(ros_context, capsys):
+    """Realtime at 200 Hz: the SAS goes away; after watchdog_steps ticks without surfaces the
+    plant holds the failsafe (ERROR); a new SAS ends it."""
+    plant = PlantNode(ros_context, parameter_overrides=[
+        Parameter("mode", value="realtime"), Parameter("dt", value=0.005),
+        Parameter("initial_state", value=X0), Parameter("watchdog_steps", value=3)])
+    sas = SasNode(ros_context)
+    local = Local(ros_context, plant, sas)
+    try:
+        assert local.until(lambda: plant.k > 100 and plant.latencies, 10.0)
+        local.executor.remove_node(sas)
+        sas.destroy_node()
+        gone, missed = time.monotonic(), plant.missed
+        assert local.until(lambda: plant.failsafe_active, 2.0)
+        detected = time.monotonic() - gone
+        assert plant.missed - missed >= 3
+        assert local.until(lambda: any("failsafe hold" in s.message
+                                       for s in local.errors("fsw_plant")), 2.0)
+        sas = SasNode(ros_context)
+        local.nodes.append(sas)
+        local.executor.add_node(sas)
+        back = time.monotonic()
+        assert local.until(lambda: not plant.failsafe_active, 5.0)
+        recovered = time.monotonic() - back
+    finally:
+        local.close()
+    with capsys.disabled():
+        print(f"\nrealtime SAS gone: failsafe after {detected * 1e3:.0f} ms "
+              f"(3 ticks of 5 ms), new SAS recovered in {recovered * 1e3:.0f} ms")
