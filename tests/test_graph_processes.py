@@ -38,7 +38,8 @@ def children():
     for proc in procs:
         if proc.poll() is None:
             proc.kill()
-        proc.communicate(timeout=10)
+        out = proc.communicate(timeout=10)[0]
+        print(f"--- {' '.join(proc.args[3:5])} (exit {proc.returncode}):\n{out[-4000:]}")
 
 
 def _spin_until(executor, done, timeout: float) -> None:

@@ -162,9 +162,9 @@ def test_gust_node_and_scheduler_killed_loop_flies_on(ros_context, capsys):
             local.close()
     with capsys.disabled():
         print(f"\ngust node + scheduler SIGKILL at step {k_killed}: no gust/command detected "
-              f"after {detected * 1e3:.0f} ms (timeouts 200 ms), one step lost its gust and "
-              f"command (flown with none), loop flew on on the last gains; restarted nodes "
-              f"back {resumed - spawned:.2f} s after spawn (gust back at step {k_back}); "
+              f"after {detected * 1e3:.0f} ms (timeouts 200 ms); the loop flew on on the last "
+              f"gains, steps {k_killed}..{k_back} ({k_back - k_killed}) with no gust and "
+              f"theta_c = 0; restarted nodes back {resumed - spawned:.2f} s after spawn; "
               f"reload after restart ({attempts} attempts): {reply.message}")
 
 
