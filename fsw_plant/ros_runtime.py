@@ -26,11 +26,8 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
-#: QoS of the data topics: reliable, keep last 100. Between the loop's nodes one lockstep
-#: sample is in flight at a time, but an observer (probe, recorder) on a busy machine falls
-#: behind by bursts; a reliable keep-last writer drops what its history no longer holds, so the
-#: history covers 0.1 s at 1 kHz.
-DATA_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+#: QoS of the lockstep data topics: reliable, keep last 10 (one sample is in flight at a time).
+DATA_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                       history=HistoryPolicy.KEEP_LAST)
 
 EXECUTORS = ("events", "single")

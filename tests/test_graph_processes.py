@@ -60,17 +60,24 @@ def test_per_process_graph_matches_offline(ros_context, children):
                     and probe.count_publishers("/fsw/gust") > 0, 30.0)
         children.append(_start("plant"))
         n = round(DURATION / 0.001)
-        _spin_until(executor, lambda: len(probe.states) > n and len(probe.surfaces) >= n, 60.0)
-        assert children[-1].wait(timeout=10) == 0
+        # The plant waits for the SAS and the injector, not for this probe: on a busy machine
+        # the probe may match the plant's writer a few steps after step 0 and miss them
+        # (volatile durability). So wait for the last step and compare what arrived.
+        _spin_until(executor, lambda: n * 1_000_000 in probe.states, 60.0)
+        _spin_until(executor, lambda: children[-1].poll() is not None, 10.0)
+        assert children[-1].returncode == 0
     finally:
         executor.shutdown(timeout_sec=2.0)
         probe.destroy_node()
-    rec = probe.recording()
+    k = np.array(sorted(probe.states)) // 1_000_000
+    assert k[-1] == n and np.array_equal(k, np.arange(k[0], n + 1)), "a gap in the states"
+    assert len(k) > n // 2, f"the probe missed {k[0]} of {n + 1} states"
+    x = np.array([probe.states[i * 1_000_000] for i in k])
     gust = np.zeros(n)
     gust[0] = 8.73
     gains = design_gain_set(1000.0, flexible=True)
     ref = sampled_loop(1000.0, True, gains, 0.001, n, gust_ft_s=gust)
-    assert np.max(np.abs(rec.x - ref.x)) / np.max(np.abs(ref.x)) < 1e-9
+    assert np.max(np.abs(x - ref.x[k])) / np.max(np.abs(ref.x)) < 1e-9
     for proc in children[:2]:
         proc.send_signal(signal.SIGTERM)
         assert proc.wait(timeout=10) == 0

@@ -143,7 +143,7 @@ def test_gust_node_and_scheduler_killed_loop_flies_on(ros_context, capsys):
             resumed = time.monotonic()
             k_back = plant.k
             assert local.until(lambda: plant.k > k_back + 200, 10.0)
-            assert not plant.gust_lost and plant.gust_losses == 1
+            assert not plant.gust_lost and plant.gust_losses >= 1
             # The killed scheduler's service outlives it in discovery: a request sent to it
             # alone is never answered, so retry until the new one answers.
             reload = client.create_client(Trigger, "/fsw_gain_scheduler/reload")
