@@ -10,6 +10,7 @@ EventsExecutor spinning on SIGTERM.
 from __future__ import annotations
 
 import signal
+import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -17,6 +18,7 @@ from collections.abc import Callable, Sequence
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.context import Context
+from rclpy.exceptions import ParameterException
 from rclpy.executors import Executor, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
@@ -90,7 +92,9 @@ def run(factories: Sequence[Callable[[Context, StopFlag], Node]], executor_kind:
 
     ``drain`` (s wall): keep spinning this long after the stop, so that messages already sent
     (e.g. the last sample, to a recorder in this process) are delivered. Returns the process
-    exit code (0 on SIGINT/SIGTERM or when a node sets the stop flag).
+    exit code (0 on SIGINT/SIGTERM or when a node sets the stop flag; 2 when a node cannot be
+    created from its parameters or files: one line on stderr says why, e.g. the file and field
+    of a bad data file).
     """
     context = Context()
     rclpy.init(args=args, context=context, signal_handler_options=SignalHandlerOptions.NO)
@@ -99,7 +103,12 @@ def run(factories: Sequence[Callable[[Context, StopFlag], Node]], executor_kind:
                                                                    signal.SIGTERM)}
     nodes: list[Node] = []
     try:
-        nodes = [make(context, stop) for make in factories]
+        try:
+            for make in factories:
+                nodes.append(make(context, stop))
+        except (ValueError, ParameterException) as err:
+            print(f"cannot start: {err}", file=sys.stderr)
+            return 2
         executor = make_executor(executor_kind, context)
         for node in nodes:
             executor.add_node(node)
