@@ -89,28 +89,9 @@ def design_gain_set(velocity_ft_s: float = 1000.0, *, flexible: bool = False, rh
                     describe(velocity_ft_s, flexible, law.surfaces, rho, "design point"))
 
 
-def synthesize_flexible_schedule(velocities, *, rho: float = 25.0, gamma: float = 0.0,
-                                 beta: float = 1.0, tau_n: float = 0.2) -> GainSchedule:
-    """Flexible-model designs flown through the six outputs, at each velocity (ft/s)."""
-    v = np.asarray(velocities, dtype=float)
-    if v.ndim != 1 or len(v) < 2 or np.any(np.diff(v) <= 0):
-        raise ValueError("velocities must be a strictly increasing 1-D grid of >= 2 points")
-    laws = [design_law(float(u), flexible=True, rho=rho, gamma=gamma, beta=beta, tau_n=tau_n)
-            for u in v]
-    return GainSchedule(velocities=v, G_y=np.array([law.G_y for law in laws]),
-                        G_thetac=np.array([law.G_thetac for law in laws]),
-                        surfaces=laws[0].surfaces, outputs=laws[0].outputs, rho=rho,
-                        gamma=gamma, beta=beta, tau_n=tau_n)
-
-
-def schedule_is_flexible(schedule: GainSchedule) -> bool:
-    """A schedule flown through elastic measurements was designed on the flexible model."""
-    return any(y not in ("u0", "n_z", "theta", "q") for y in schedule.outputs)
-
-
 def scheduled_gain_set(schedule: GainSchedule, velocity_ft_s: float, source: str) -> GainSet:
     """The schedule's law at ``velocity_ft_s`` (ValueError outside its grid), with feedthrough."""
     law = schedule.law(float(velocity_ft_s))
-    flexible = schedule_is_flexible(schedule)
+    flexible = schedule.flexible
     return from_law(law, velocity_ft_s, flexible,
                     describe(velocity_ft_s, flexible, law.surfaces, schedule.rho, source))

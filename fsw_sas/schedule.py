@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from fsw_plant.model import MEASUREMENTS, SURFACES, linearize, linearize_batch, output_names
+from fsw_plant.parameters import load_parameters
 from fsw_sas.implementation import OutputFeedbackLaw, output_feedback_law, output_gains
 from fsw_sas.riccati import RiccatiError, care_batch
 from fsw_sas.synthesis import (
@@ -177,14 +178,17 @@ def _grid(velocities) -> np.ndarray:
 
 
 def synthesize_schedule(velocities, *, rho: float = 25.0, gamma: float = 0.0, beta: float = 1.0,
-                        tau_n: float = 0.2, flexible: bool = False) -> GainSchedule:
+                        tau_n: float | None = None, flexible: bool = False) -> GainSchedule:
     """Designs and their output-feedback laws (Eq. 8) at every velocity (ft/s), all at once.
 
     ``flexible=False``: rigid model, outputs (u0, n_z, theta, q). ``flexible=True``: the
-    flexible model with the first bending mode, outputs FLEXIBLE_OUTPUTS. Raises
-    SynthesisError if some grid point has no stabilizing design.
+    flexible model with the first bending mode, outputs FLEXIBLE_OUTPUTS. ``tau_n`` None: the
+    fitted stick time constant. Raises SynthesisError if some grid point has no stabilizing
+    design.
     """
     v = _grid(velocities)
+    if tau_n is None:
+        tau_n = load_parameters().stick_time_constant
     check_scalars(rho, tau_n)
     surfaces = cost_surfaces(gamma, beta)
     # The model's outputs are exactly MEASUREMENTS (rigid) or FLEXIBLE_OUTPUTS (flexible).
@@ -207,10 +211,12 @@ def synthesize_schedule(velocities, *, rho: float = 25.0, gamma: float = 0.0, be
 
 
 def synthesize_schedule_scipy(velocities, *, rho: float = 25.0, gamma: float = 0.0,
-                              beta: float = 1.0, tau_n: float = 0.2,
+                              beta: float = 1.0, tau_n: float | None = None,
                               flexible: bool = False) -> GainSchedule:
     """The same schedule as ``synthesize_schedule``, one velocity at a time (reference)."""
     v = _grid(velocities)
+    if tau_n is None:
+        tau_n = load_parameters().stick_time_constant
     outputs = FLEXIBLE_OUTPUTS if flexible else MEASUREMENTS
     laws = []
     for velocity in v:

@@ -37,11 +37,9 @@ from rclpy.parameter import Parameter, parameter_value_to_python
 from std_srvs.srv import Trigger
 
 from fsw_plant.model import VELOCITY_RANGE
+from fsw_plant.parameters import load_parameters
 from fsw_plant.ros_runtime import StopFlag, make_executor
-from fsw_sas.gain_sets import (
-    scheduled_gain_set,
-    synthesize_flexible_schedule,
-)
+from fsw_sas.gain_sets import scheduled_gain_set
 from fsw_sas.schedule import GainSchedule, synthesize_schedule
 from fsw_sas.synthesis import SynthesisError
 
@@ -68,7 +66,8 @@ class GainSchedulerNode(Node):
         for key, value, text in (("rho", 25.0, "control weight rho"),
                                  ("gamma", 0.0, "flaperon weight gamma"),
                                  ("beta", 1.0, "canard weight beta"),
-                                 ("tau_n", 0.2, "stick Gauss-Markov time constant, s")):
+                                 ("tau_n", load_parameters().stick_time_constant,
+                                  "stick Gauss-Markov time constant (default: fitted), s")):
             self.declare_parameter(key, value, d(description=text + "; a change is synthesized "
                                                  "at the next reload"))
         self.declare_parameter("schedule_file", "", d(
@@ -108,11 +107,9 @@ class GainSchedulerNode(Node):
             return GainSchedule.load(path)
         grid = np.asarray(p("grid_ft_s").value, dtype=float)
         weights = {k: float(p(k).value) for k in ("rho", "gamma", "beta", "tau_n")}
-        if p("flexible_design").value:
-            self.source = "flexible schedule"
-            return synthesize_flexible_schedule(grid, **weights)
-        self.source = "rigid schedule"
-        return synthesize_schedule(grid, **weights)
+        flexible = bool(p("flexible_design").value)
+        self.source = "flexible schedule" if flexible else "rigid schedule"
+        return synthesize_schedule(grid, flexible=flexible, **weights)
 
     def _validate(self, params: list[Parameter]) -> SetParametersResult:
         for param in params:
