@@ -44,6 +44,7 @@ class GraphConfig:
     gains: GainSet | None = None
     injection: Injection | None = None
     lockstep_timeout: float = 1.0
+    min_state_subscribers: int = 0
     executor: str = "events"
     scheduler_parameters: dict[str, object] = field(default_factory=dict)
     gust_parameters: dict[str, object] = field(default_factory=dict)
@@ -58,7 +59,8 @@ class GraphConfig:
             "velocity_ft_s": float(self.velocity_ft_s), "flexible": self.flexible,
             "dt": float(self.dt), "duration": float(self.duration), "mode": self.mode,
             "lockstep_timeout": float(self.lockstep_timeout),
-            "expect_gust": self.gust_source}
+            "expect_gust": self.gust_source,
+            "min_state_subscribers": int(self.min_state_subscribers)}
         if self.initial_state:
             values["initial_state"] = [float(v) for v in self.initial_state]
         return [Parameter(k, value=v) for k, v in values.items()]

@@ -37,6 +37,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--dt", type=float, default=0.001, help="sample time, s")
     p.add_argument("--duration", type=float, default=0.0, help="sim time, s (0 = forever)")
     p.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
+    p.add_argument("--state-subscribers", type=int, default=0,
+                   help="lockstep: the plant waits for this many /fsw/state subscribers "
+                   "before step 0 (observers in other processes)")
     p.add_argument("--alpha0", type=float, default=0.0, help="initial alpha, rad")
     p.add_argument("--design", choices=("rigid", "flexible"), default="rigid",
                    help="SAS gains: design-point rigid (4 measurements) or flexible (6)")
@@ -69,7 +72,7 @@ def config_from(args: argparse.Namespace, graph: list[str]) -> GraphConfig:
                          "pulse_width": args.dt, "dt": args.dt,
                          "stick_noise": args.stick_noise,
                          "seed": args.seed} if "gust" in graph else {},
-        executor=args.executor)
+        min_state_subscribers=args.state_subscribers, executor=args.executor)
 
 
 def _without(argv: list[str], options: tuple[str, ...]) -> list[str]:

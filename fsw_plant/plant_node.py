@@ -27,7 +27,8 @@ reply arriving after that as late; measurement-to-surface latency is reported on
 Parameters: ``velocity_ft_s`` (ft/s, the paper's unit, settable at run time: re-linearizes and
 re-discretizes, the state is kept), ``flexible``, ``dt`` (s), ``mode``, ``duration`` (s of sim
 time, 0 = forever), ``initial_state`` (paper's units in state order, empty = trim),
-``lockstep_timeout`` (s wall), ``expect_gust``, ``start_delay`` (s wall), ``exit_at_end``,
+``lockstep_timeout`` (s wall), ``expect_gust``, ``min_state_subscribers``, ``start_delay``
+(s wall), ``exit_at_end``,
 ``aircraft_file`` / ``parameters_file`` (JSON; empty = the packaged data; a bad file stops the
 node at start-up with one line naming file and field).
 
@@ -64,6 +65,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped
 from rcl_interfaces.msg import (
     FloatingPointRange,
+    IntegerRange,
     ParameterDescriptor,
     ParameterType,
     SetParametersResult,
@@ -143,6 +145,10 @@ class PlantNode(Node):
         self.declare_parameter("expect_gust", False, ParameterDescriptor(
             description="lockstep: do not publish step 0 before a /fsw/gust publisher exists",
             read_only=True))
+        self.declare_parameter("min_state_subscribers", 0, ParameterDescriptor(
+            description="lockstep: do not publish step 0 before /fsw/state has this many "
+            "subscribers (observers such as a recorder or a test probe miss nothing)",
+            integer_range=[IntegerRange(from_value=0, to_value=100, step=1)], read_only=True))
         self.declare_parameter("start_delay", 0.2, _descriptor(
             "lockstep: wall time between discovering the peers and publishing step 0, so "
             "that every discovered endpoint is matched, s", 0.0, 60.0, True))
@@ -496,6 +502,9 @@ class PlantNode(Node):
             missing.append("a /fsw/surfaces publisher")
         if self.get_parameter("expect_gust").value and self.count_publishers("/fsw/gust") == 0:
             missing.append("a /fsw/gust publisher (expect_gust)")
+        wanted = int(self.get_parameter("min_state_subscribers").value)
+        if self.count_subscribers("/fsw/state") < wanted:
+            missing.append(f"{wanted} /fsw/state subscribers (min_state_subscribers)")
         return missing
 
     def _on_watchdog(self) -> None:

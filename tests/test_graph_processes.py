@@ -58,11 +58,10 @@ def test_per_process_graph_matches_offline(ros_context, children):
         children.append(_start("injector"))
         _spin_until(executor, lambda: probe.count_publishers("/fsw/surfaces") > 0
                     and probe.count_publishers("/fsw/gust") > 0, 30.0)
-        children.append(_start("plant"))
+        # The plant waits for both /fsw/state subscribers (injector and this probe) before
+        # step 0, so the probe misses nothing even when discovery is slow on a busy machine.
+        children.append(_start("plant", "--state-subscribers", "2"))
         n = round(DURATION / 0.001)
-        # The plant waits for the SAS and the injector, not for this probe: on a busy machine
-        # the probe may match the plant's writer a few steps after step 0 and miss them
-        # (volatile durability). So wait for the last step and compare what arrived.
         _spin_until(executor, lambda: n * 1_000_000 in probe.states, 60.0)
         _spin_until(executor, lambda: children[-1].poll() is not None, 10.0)
         assert children[-1].returncode == 0
@@ -70,8 +69,7 @@ def test_per_process_graph_matches_offline(ros_context, children):
         executor.shutdown(timeout_sec=2.0)
         probe.destroy_node()
     k = np.array(sorted(probe.states)) // 1_000_000
-    assert k[-1] == n and np.array_equal(k, np.arange(k[0], n + 1)), "a gap in the states"
-    assert len(k) > n // 2, f"the probe missed {k[0]} of {n + 1} states"
+    assert np.array_equal(k, np.arange(n + 1)), f"the probe received {len(k)} of {n + 1} states"
     x = np.array([probe.states[i * 1_000_000] for i in k])
     gust = np.zeros(n)
     gust[0] = 8.73
