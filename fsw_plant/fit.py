@@ -194,20 +194,6 @@ def fit(start: ModelParameters = START) -> FitResult:
     return FitResult(params, residuals, at_bounds, stages)
 
 
-def fitted_targets() -> list[str]:
-    """Keys of every paper target used by the fit."""
-    return list(fit_result_cached().residuals)
-
-
-_CACHE: dict[str, FitResult] = {}
-
-
-def fit_result_cached() -> FitResult:
-    if "fit" not in _CACHE:
-        _CACHE["fit"] = fit()
-    return _CACHE["fit"]
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="fsw-fit", description=__doc__.split("\n")[0])
     parser.add_argument("--output", type=Path, default=default_parameter_path(),

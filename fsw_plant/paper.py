@@ -9,14 +9,11 @@ from __future__ import annotations
 
 #: Design velocity (ft/s) and control weight of every design in the paper.
 DESIGN_VELOCITY = 1000.0
-OFF_DESIGN_VELOCITY = 1400.0
 RHO = 25.0
 #: Table 2 labels of the root loci.
 VELOCITY_LABELS = {"L": 500.0, "D": 1000.0, "O": 1400.0, "H": 2000.0}
 #: Table 6 stick excitation: stationary variance of the commanded pitch rate, (rad/s)^2.
 STICK_VARIANCE = 0.061
-#: The sharp vertical gust of Figs. 4, 5, 12, 13, ft/s.
-GUST_VELOCITY = 8.73
 
 STATES = ("u0", "alpha", "theta", "q")
 FLEX_STATES = (*STATES, "Z_T", "Z_T_dot")

@@ -95,9 +95,6 @@ class ModelParameters:
                     f"bounds [{spec.lower:g}, {spec.upper:g}]"
                 )
 
-    def as_dict(self) -> dict[str, float]:
-        return dataclasses.asdict(self)
-
 
 DEFAULT_PARAMETER_FILE = "model_parameters.json"
 

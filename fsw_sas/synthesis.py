@@ -21,8 +21,6 @@ import scipy.linalg
 
 from fsw_plant.parameters import load_parameters
 
-#: Weight name for each surface in the cost: gamma for the flaperon, beta for the canard.
-SURFACE_WEIGHTS = {"flaperon": "gamma", "canard": "beta"}
 STICK_STATE = "theta_c"
 
 
