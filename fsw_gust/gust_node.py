@@ -16,8 +16,9 @@ deterministic and the plant can wait for the samples of step k before it integra
 
 Bad input (``fsw_gust.sample_checks``): a state with NaN or infinite values, arrays that do not
 match ``name``, a non-normalized or negative stamp, a stamp more than ``past_tolerance`` s
-before the last accepted one, or more than ``future_horizon`` s after it (after time 0 before
-the first), is rejected: nothing is published, the node's state is unchanged, the rejection is
+before the last accepted one, or more than ``future_horizon`` s after it (the first sample may
+carry any stamp, so a gust node can join a running plant), is rejected: nothing is published,
+the node's state is unchanged, the rejection is
 counted by kind and reported in ``/diagnostics`` (level WARN with the reason, in the first
 report after it). A repeat of the last accepted stamp is served again (same numbers).
 
@@ -55,7 +56,14 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.time import Time
 from sensor_msgs.msg import JointState
 
-from fsw_gust.sample_checks import KINDS, Rejection, StampPolicy, check_joint_state, format_ns
+from fsw_gust.sample_checks import (
+    KINDS,
+    Rejection,
+    StampPolicy,
+    check_joint_state,
+    format_ns,
+    stamp_to_ns,
+)
 from fsw_gust.signals import COMMAND_TYPES, GUST_TYPES, SignalConfig, SignalSource, validate
 
 NODE_NAME = "fsw_gust"
@@ -252,7 +260,15 @@ class GustNode(Node):
         self._last_ns = t_ns
 
     def _on_state(self, state: JointState) -> None:
-        verdict = check_joint_state(state, self._last_ns, self._policy)
+        # Before its first sample the node may be joining a plant that is already running, so
+        # any finite, non-negative first stamp is new (judged against a reference 1 ns before
+        # it), as in the SAS; every later stamp is judged against the last accepted one.
+        last = self._last_ns
+        if last is None:
+            stamp = state.header.stamp
+            first = stamp_to_ns(stamp.sec, stamp.nanosec)
+            last = None if isinstance(first, Rejection) or first == 0 else first - 1
+        verdict = check_joint_state(state, last, self._policy)
         if isinstance(verdict, Rejection):
             self._reject_sample(verdict)
             return
