@@ -1,10 +1,11 @@
-"""A stand-in for the gust node until fsw_gust's node is merged: node ``fsw_gust_injector``.
+"""A scripted gust and stick source: node ``fsw_gust_injector``, for tests and benchmarks.
 
-Same protocol as the gust node: for every ``/fsw/state`` received it publishes exactly one
-``/fsw/gust`` (Vector3Stamped, z = vertical gust m/s, positive up, frame ``base_link``) and one
-``/fsw/pitch_rate_command`` (TwistStamped, angular.y rad/s, frame ``base_link_frd``), both
-stamped with that state's stamp. What it injects is a plain function of the sample index and
-time, so the gust model can be swapped (e.g. for fsw_gust's models) without touching the node.
+Same protocol as fsw_gust's gust node: for every ``/fsw/state`` received it publishes exactly
+one ``/fsw/gust`` (Vector3Stamped, z = vertical gust m/s, positive up, frame ``base_link``) and
+one ``/fsw/pitch_rate_command`` (TwistStamped, angular.y rad/s, frame ``base_link_frd``), both
+stamped with that state's stamp. What it injects is any Python function of the sample index
+and time (fsw_gust's node offers only its parametrized signals), and it does not check the
+states it answers.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from sensor_msgs.msg import JointState
 
 from fsw_plant.ros_runtime import DATA_QOS
 from fsw_plant.ros_units import gust_to_si, stamp_ns
+from fsw_plant.wire import VectorWriter, decode_stamp
 
 #: (sample index k, sim time t_k s) -> (vertical gust ft/s positive up, theta_c rad/s).
 Injection = Callable[[int, float], tuple[float, float]]
@@ -43,21 +45,17 @@ class InjectorNode(Node):
         super().__init__(name, context=context, **kwargs)
         self.injection = injection
         self.dt_ns = round(dt * 1e9)
-        self._command_msg = TwistStamped()
-        self._command_msg.header.frame_id = "base_link_frd"
-        self._gust_msg = Vector3Stamped()
-        self._gust_msg.header.frame_id = "base_link"
+        self._command_writer = VectorWriter(6, "base_link_frd")
+        self._gust_writer = VectorWriter(3, "base_link")
         self._gust = self.create_publisher(Vector3Stamped, "/fsw/gust", DATA_QOS)
         self._command = self.create_publisher(TwistStamped, "/fsw/pitch_rate_command", DATA_QOS)
-        self.create_subscription(JointState, "/fsw/state", self._on_state, DATA_QOS)
+        self.create_subscription(JointState, "/fsw/state", self._on_state, DATA_QOS, raw=True)
 
-    def _on_state(self, msg: JointState) -> None:
-        t_ns = stamp_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
+    def _on_state(self, data: bytes) -> None:
+        sec, nanosec = decode_stamp(data)
+        t_ns = stamp_ns(sec, nanosec)
         gust_ft_s, theta_c = self.injection(t_ns // self.dt_ns, t_ns * 1e-9)
-        command, gust = self._command_msg, self._gust_msg
-        command.header.stamp = msg.header.stamp
-        command.twist.angular.y = float(theta_c)
-        gust.header.stamp = msg.header.stamp
-        gust.vector.z = gust_to_si(gust_ft_s)
-        self._command.publish(command)
-        self._gust.publish(gust)
+        self._command.publish(self._command_writer.encode(
+            sec, nanosec, (0.0, 0.0, 0.0, 0.0, float(theta_c), 0.0)))
+        self._gust.publish(self._gust_writer.encode(
+            sec, nanosec, (0.0, 0.0, gust_to_si(gust_ft_s))))

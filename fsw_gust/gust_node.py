@@ -53,11 +53,11 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
-from rclpy.time import Time
 from sensor_msgs.msg import JointState
 
 from fsw_gust.sample_checks import (
     KINDS,
+    NS_PER_S,
     Rejection,
     StampPolicy,
     check_joint_state,
@@ -65,6 +65,7 @@ from fsw_gust.sample_checks import (
     stamp_to_ns,
 )
 from fsw_gust.signals import COMMAND_TYPES, GUST_TYPES, SignalConfig, SignalSource, validate
+from fsw_plant.wire import JointStateReader, VectorWriter, WireError
 
 NODE_NAME = "fsw_gust"
 GUST_TOPIC = "/fsw/gust"
@@ -184,6 +185,9 @@ class GustNode(Node):
         self._rejected_since_report = 0
         self._last_sample_rejection = ""
 
+        self._gust_writer = VectorWriter(3, GUST_FRAME)
+        self._command_writer = VectorWriter(6, COMMAND_FRAME)
+        self._state_reader = JointStateReader()
         self._gust_pub = self.create_publisher(Vector3Stamped, GUST_TOPIC, LOCKSTEP_QOS)
         self._command_pub = self.create_publisher(TwistStamped, COMMAND_TOPIC, LOCKSTEP_QOS)
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
@@ -196,7 +200,7 @@ class GustNode(Node):
             self._timer = self.create_timer(config.dt, self._on_timer)
         else:
             self._state_sub = self.create_subscription(
-                JointState, STATE_TOPIC, self._on_state, LOCKSTEP_QOS
+                JointState, STATE_TOPIC, self._on_state, LOCKSTEP_QOS, raw=True
             )
         self._diagnostics_timer = self.create_timer(
             float(self.get_parameter("diagnostics_period").value),
@@ -245,28 +249,25 @@ class GustNode(Node):
 
     def _publish(self, t_ns: int) -> None:
         gust, command = self._source.sample(t_ns * 1e-9)
-        header_stamp = Time(nanoseconds=t_ns).to_msg()
-        gust_msg = Vector3Stamped()
-        gust_msg.header.stamp = header_stamp
-        gust_msg.header.frame_id = GUST_FRAME
-        gust_msg.vector.z = gust
-        command_msg = TwistStamped()
-        command_msg.header.stamp = header_stamp
-        command_msg.header.frame_id = COMMAND_FRAME
-        command_msg.twist.angular.y = command
-        self._gust_pub.publish(gust_msg)
-        self._command_pub.publish(command_msg)
+        sec, nanosec = divmod(t_ns, NS_PER_S)
+        self._gust_pub.publish(self._gust_writer.encode(sec, nanosec, (0.0, 0.0, gust)))
+        self._command_pub.publish(self._command_writer.encode(
+            sec, nanosec, (0.0, 0.0, 0.0, 0.0, command, 0.0)))
         self._published += 1
         self._last_ns = t_ns
 
-    def _on_state(self, state: JointState) -> None:
+    def _on_state(self, data: bytes) -> None:
         # Before its first sample the node may be joining a plant that is already running, so
         # any finite, non-negative first stamp is new (judged against a reference 1 ns before
         # it), as in the SAS; every later stamp is judged against the last accepted one.
+        try:
+            state = self._state_reader.decode(data)
+        except WireError as exc:
+            self._reject_sample(Rejection("malformed", str(exc)))
+            return
         last = self._last_ns
         if last is None:
-            stamp = state.header.stamp
-            first = stamp_to_ns(stamp.sec, stamp.nanosec)
+            first = stamp_to_ns(state.sec, state.nanosec)
             last = None if isinstance(first, Rejection) or first == 0 else first - 1
         verdict = check_joint_state(state, last, self._policy)
         if isinstance(verdict, Rejection):

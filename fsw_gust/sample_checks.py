@@ -103,6 +103,8 @@ def classify_stamp(t_ns: int, last_ns: int | None, policy: StampPolicy) -> str |
 
 def check_finite(name: str, values: Iterable[float]) -> Rejection | None:
     """A Rejection naming the first NaN or infinite entry of ``values`` (field ``name``)."""
+    if all(map(math.isfinite, values)):
+        return None
     for i, value in enumerate(values):
         if not math.isfinite(value):
             return Rejection("non_finite", f"{name}[{i}] is {value}")
@@ -133,18 +135,19 @@ def check_joint_arrays(
 
 
 def check_joint_state(
-    msg: object, last_ns: int | None, policy: StampPolicy
+    sample: object, last_ns: int | None, policy: StampPolicy
 ) -> tuple[int, str] | Rejection:
-    """Check a ``sensor_msgs/JointState``-like message (duck-typed: ``header.stamp.sec``,
-    ``.nanosec``, ``name``, ``position``, ``velocity``, ``effort``).
+    """Check a decoded ``sensor_msgs/JointState`` sample (duck-typed, as
+    fsw_plant.wire.JointSample: ``sec``, ``nanosec``, ``name``, ``position``, ``velocity``,
+    ``effort``).
 
     Returns ``(stamp ns, "new" | "repeat")`` for a good sample, else the first Rejection found:
     arrays first, then the stamp, then its place relative to ``last_ns`` (ns or None).
     """
-    problem = check_joint_arrays(msg.name, msg.position, msg.velocity, msg.effort)
+    problem = check_joint_arrays(sample.name, sample.position, sample.velocity, sample.effort)
     if problem is not None:
         return problem
-    t_ns = stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
+    t_ns = stamp_to_ns(sample.sec, sample.nanosec)
     if isinstance(t_ns, Rejection):
         return t_ns
     verdict = classify_stamp(t_ns, last_ns, policy)

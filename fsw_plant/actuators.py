@@ -61,6 +61,10 @@ def apply_limits(command: np.ndarray, previous: np.ndarray, dt: float,
     step = limits.rate * dt
     low, high = previous - step, previous + step
     rate_limited = (command < low) | (command > high)
+    if not rate_limited.any():
+        position_limited = np.abs(command) > limits.position
+        if not position_limited.any():
+            return LimitedCommand(command, position_limited, rate_limited)
     rated = np.where(rate_limited, np.clip(command, low, high), command)
     position_limited = np.abs(rated) > limits.position
     applied = np.where(position_limited, np.clip(rated, -limits.position, limits.position),

@@ -24,13 +24,14 @@ class DepartureBounds:
 
 def departure(states: Sequence[str], x: np.ndarray, bounds: DepartureBounds) -> str | None:
     """Why state ``x`` (named ``states``) is outside ``bounds``, or None inside them."""
-    if not np.all(np.isfinite(x)):
-        bad = [n for n, v in zip(states, x, strict=True) if not math.isfinite(v)]
+    values = np.asarray(x, dtype=float).tolist()
+    if not all(map(math.isfinite, values)):
+        bad = [n for n, v in zip(states, values, strict=True) if not math.isfinite(v)]
         return f"non-finite state {', '.join(bad)}"
     for name, limit, unit in (("alpha", bounds.alpha, "rad"), ("q", bounds.q, "rad/s"),
                               ("Z_T", bounds.z_t, "")):
         if name in states:
-            value = float(x[list(states).index(name)])
+            value = values[list(states).index(name)]
             if abs(value) > limit:
                 return f"|{name}| = {abs(value):.4g} {unit} exceeds {limit:.4g} {unit}".rstrip()
     return None

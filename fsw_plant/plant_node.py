@@ -14,7 +14,7 @@ previous step when t_k is sampled; the sample v_k received for t_k is held over 
 
 Lockstep protocol (``mode = lockstep``): the plant publishes clock, state and measurements of
 step k, then advances to k+1 only when surfaces stamped t_k have arrived and, if any
-``/fsw/gust`` publisher exists at that moment, the gust stamped t_k. Messages with other stamps
+``/fsw/gust`` publisher is matched at that moment, the gust stamped t_k. Messages with other stamps
 are ignored. Step 0 is published ``start_delay`` s after a ``/fsw/measurements`` subscriber and a
 ``/fsw/surfaces`` publisher (and, with ``expect_gust``, a ``/fsw/gust`` publisher) are
 discovered. If nothing arrives within ``lockstep_timeout`` s of wall time the plant logs it,
@@ -99,6 +99,14 @@ from fsw_plant.model import INPUTS, SURFACES, VELOCITY_RANGE, linearize
 from fsw_plant.parameters import load_parameters
 from fsw_plant.ros_runtime import DATA_QOS, ERROR, OK, WARN, StopFlag, diagnostic_array, status
 from fsw_plant.ros_units import from_si, gust_from_si, split_ns, to_si
+from fsw_plant.wire import (
+    JointSample,
+    JointStateReader,
+    JointStateWriter,
+    VectorReader,
+    WireError,
+    encode_clock,
+)
 
 MODES = ("lockstep", "realtime")
 FAILSAFES = ("hold", "neutral")
@@ -230,15 +238,19 @@ class PlantNode(Node):
         self._limited_since_report = 0
         self._missed_in_row = 0
 
-        self._clock_msg = Clock()
-        self._state_msg = JointState(name=list(self.states))
-        self._meas_msg = JointState(name=list(self.outputs))
+        self._state_writer = JointStateWriter(self.states)
+        self._meas_writer = JointStateWriter(self.outputs)
+        self._surfaces_reader = JointStateReader()
+        self._gust_reader = VectorReader(3)
+        self._surface_names: tuple[str, ...] | None = None
         self._pub_clock = self.create_publisher(Clock, "/clock", DATA_QOS)
         self._pub_state = self.create_publisher(JointState, "/fsw/state", DATA_QOS)
         self._pub_meas = self.create_publisher(JointState, "/fsw/measurements", DATA_QOS)
         self._pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.create_subscription(JointState, "/fsw/surfaces", self._on_surfaces, DATA_QOS)
-        self.create_subscription(Vector3Stamped, "/fsw/gust", self._on_gust, DATA_QOS)
+        self.create_subscription(JointState, "/fsw/surfaces", self._on_surfaces, DATA_QOS,
+                                 raw=True)
+        self._gust_sub = self.create_subscription(Vector3Stamped, "/fsw/gust", self._on_gust,
+                                                  DATA_QOS, raw=True)
         self.create_timer(1.0, self._publish_diagnostics)
         if self.mode == "lockstep":
             timeout = float(p("lockstep_timeout").value)
@@ -258,6 +270,7 @@ class PlantNode(Node):
         self.bounds = DepartureBounds(alpha=float(p("departure.alpha").value),
                                       q=float(p("departure.q").value),
                                       z_t=float(p("departure.z_t").value))
+        self.duration_ns = round(float(p("duration").value) * 1e9)
 
     def _relinearize(self, velocity_ft_s: float) -> None:
         plant = linearize(velocity_ft_s, flexible=self.flexible, aircraft=self.aircraft,
@@ -309,15 +322,11 @@ class PlantNode(Node):
 
     def _publish_sample(self) -> None:
         sec, nanosec = split_ns(self.t_ns)
-        stamp = self._clock_msg.clock
-        stamp.sec, stamp.nanosec = sec, nanosec
         if self._pub_clock.get_subscription_count() > 0:
-            self._pub_clock.publish(self._clock_msg)
-        state, meas = self._state_msg, self._meas_msg
-        state.header.stamp = stamp
-        state.position = to_si(self.states, self.x).tolist()
-        meas.header.stamp = stamp
-        meas.position = to_si(self.outputs, self.measurement()).tolist()
+            self._pub_clock.publish(encode_clock(sec, nanosec))
+        y = to_si(self.outputs, self.measurement()).tolist()
+        meas = self._meas_writer.encode(sec, nanosec, y)
+        state = self._state_writer.encode(sec, nanosec, to_si(self.states, self.x).tolist())
         self._last_publish = time.monotonic()
         self._published_at[self.k] = time.perf_counter()
         self._pub_meas.publish(meas)
@@ -349,8 +358,7 @@ class PlantNode(Node):
         self.v_held = v
         self._published_at.pop(self.k - 1, None)
         self.k += 1
-        duration = float(self.get_parameter("duration").value)
-        if duration > 0.0 and self.t_ns >= round(duration * 1e9):
+        if self.duration_ns > 0 and self.t_ns >= self.duration_ns:
             self.finished = True
         self._publish_sample()
         if self.finished:
@@ -382,17 +390,21 @@ class PlantNode(Node):
         line = self.rejections.add(topic, rejection)
         self.get_logger().warning(f"rejected {line}", throttle_duration_sec=1.0)
 
-    def _check_stamp(self, stamp, current: bool) -> int | Rejection:
+    def _check_stamp(self, sec: int, nanosec: int, current: bool) -> int | Rejection:
         """The stamp in ns, or why it is not usable (lockstep: it must be step k's)."""
-        t_ns = stamp_to_ns(stamp.sec, stamp.nanosec)
+        t_ns = stamp_to_ns(sec, nanosec)
         if isinstance(t_ns, Rejection) or not current:
             return t_ns
         problem = lockstep_stamp(t_ns, self.t_ns)
         return t_ns if problem is None else problem
 
-    def _surface_vector(self, msg: JointState) -> np.ndarray | Rejection:
-        problem = (check_names(msg.name, SURFACES)
-                   or check_joint_arrays(msg.name, msg.position, msg.velocity, msg.effort))
+    def _surface_vector(self, msg: JointSample) -> np.ndarray | Rejection:
+        if msg.name is not self._surface_names:
+            problem = check_names(msg.name, SURFACES)
+            if problem is not None:
+                return problem
+            self._surface_names = msg.name
+        problem = check_joint_arrays(msg.name, msg.position, msg.velocity, msg.effort)
         if problem is not None:
             return problem
         u = self.v_held.copy()
@@ -401,8 +413,13 @@ class PlantNode(Node):
             u[_SURFACE_COLUMNS[name]] = value
         return u
 
-    def _on_surfaces(self, msg: JointState) -> None:
-        t_ns = self._check_stamp(msg.header.stamp, False)
+    def _on_surfaces(self, data: bytes) -> None:
+        try:
+            msg = self._surfaces_reader.decode(data)
+        except WireError as exc:
+            self._reject("/fsw/surfaces", Rejection("malformed", str(exc)))
+            return
+        t_ns = self._check_stamp(msg.sec, msg.nanosec, False)
         if not isinstance(t_ns, Rejection):
             k_reply = t_ns // self.dt_ns if t_ns % self.dt_ns == 0 else -1
             sent = self._published_at.get(k_reply)
@@ -423,7 +440,7 @@ class PlantNode(Node):
             return
         if not self.started:
             return
-        verdict = self._check_stamp(msg.header.stamp, True)
+        verdict = self._check_stamp(msg.sec, msg.nanosec, True)
         u = verdict if isinstance(verdict, Rejection) else self._surface_vector(msg)
         if isinstance(u, Rejection):
             self._reject("/fsw/surfaces", u)
@@ -441,14 +458,19 @@ class PlantNode(Node):
         self._missed_in_row = 0
         self.get_logger().info(f"surfaces back at step {self.k} after {took:.3f} s of failsafe")
 
-    def _on_gust(self, msg: Vector3Stamped) -> None:
+    def _on_gust(self, data: bytes) -> None:
         if self.finished:
             return
-        vector = msg.vector
-        problem = check_finite("vector", (vector.x, vector.y, vector.z))
-        if problem is None and msg.header.frame_id not in ("base_link", ""):
-            problem = Rejection("malformed", f"frame_id {msg.header.frame_id!r} is not base_link")
-        verdict = self._check_stamp(msg.header.stamp, self.mode == "lockstep" and self.started)
+        try:
+            msg = self._gust_reader.decode(data)
+        except WireError as exc:
+            self._reject("/fsw/gust", Rejection("malformed", str(exc)))
+            return
+        problem = check_finite("vector", msg.values)
+        if problem is None and msg.frame_id not in ("base_link", ""):
+            problem = Rejection("malformed", f"frame_id {msg.frame_id!r} is not base_link")
+        verdict = self._check_stamp(msg.sec, msg.nanosec,
+                                    self.mode == "lockstep" and self.started)
         if problem is None and isinstance(verdict, Rejection):
             problem = verdict
         if problem is not None:
@@ -458,17 +480,17 @@ class PlantNode(Node):
             self.gust_lost = False
             self.get_logger().info(f"gust back at step {self.k}")
         if self.mode == "realtime":
-            self._gust = gust_from_si(vector.z)
+            self._gust = gust_from_si(msg.values[2])
             return
         if self.started:
-            self._gust = gust_from_si(vector.z)
+            self._gust = gust_from_si(msg.values[2])
             self._try_advance()
 
     def _try_advance(self) -> None:
         if self._surfaces is None:
             return
         if self._gust is None:
-            if not self.gust_lost and self.count_publishers("/fsw/gust") > 0:
+            if not self.gust_lost and self._gust_sub.get_publisher_count() > 0:
                 return
             self._gust = 0.0
         surfaces, gust = self._surfaces, self._gust

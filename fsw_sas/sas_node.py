@@ -2,7 +2,7 @@
 
 For each ``/fsw/measurements`` sample (or ``/fsw/state`` with ``feedback = state``, the
 state-feedback variant) it publishes ``/fsw/surfaces`` (JointState, ``gains.surfaces`` in rad)
-stamped with that sample's time. If a ``/fsw/pitch_rate_command`` publisher exists, it first
+stamped with that sample's time. If a ``/fsw/pitch_rate_command`` publisher is matched, it first
 waits for the command with the same stamp (theta_c = ``twist.angular.y``, rad/s); otherwise
 theta_c = 0.
 
@@ -72,6 +72,13 @@ from fsw_plant.actuators import (
 from fsw_plant.model import SURFACES, VELOCITY_RANGE, linearize
 from fsw_plant.ros_runtime import DATA_QOS, OK, WARN, StopFlag, diagnostic_array, status
 from fsw_plant.ros_units import from_si, to_si
+from fsw_plant.wire import (
+    JointSample,
+    JointStateReader,
+    JointStateWriter,
+    VectorReader,
+    WireError,
+)
 from fsw_sas.blend import BlendRefusedError, blend_fraction, require_stable_blend
 from fsw_sas.gain_sets import KNOWN_SIGNALS, KNOWN_SURFACES, design_gain_set
 from fsw_sas.implementation import ImplementationError, OutputFeedbackLaw
@@ -207,14 +214,18 @@ class SasNode(Node):
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
         self._commands: dict[int, float] = {}
-        self._pending: tuple[int, JointState] | None = None
+        self._pending: tuple[int, JointSample] | None = None
+        self._samples_reader = JointStateReader()
+        self._command_reader = VectorReader(6)
         self._index_cache: tuple[tuple[str, ...], list[int]] | None = None
 
         self._pub = self.create_publisher(JointState, "/fsw/surfaces", DATA_QOS)
         self._pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.samples_topic = FEEDBACK[feedback]
-        self.create_subscription(JointState, FEEDBACK[feedback], self._on_sample, DATA_QOS)
-        self.create_subscription(TwistStamped, COMMAND_TOPIC, self._on_command, DATA_QOS)
+        self.create_subscription(JointState, FEEDBACK[feedback], self._on_sample, DATA_QOS,
+                                 raw=True)
+        self._command_sub = self.create_subscription(TwistStamped, COMMAND_TOPIC,
+                                                     self._on_command, DATA_QOS, raw=True)
         self.create_timer(1.0, self._publish_diagnostics)
         self.create_timer(0.02, self._on_command_watchdog)
 
@@ -237,6 +248,14 @@ class SasNode(Node):
         self.u_prev = np.array([previous.get(s, 0.0) for s in surfaces])
         self.description = str(values["gains.description"])
         self._index_cache = None
+        self._checked_names: tuple[str, ...] | None = None
+        self._surfaces_writer = JointStateWriter(surfaces)
+        self._surface_limits = self._limits_of(surfaces)
+
+    def _limits_of(self, surfaces: tuple[str, ...]) -> ActuatorLimits:
+        """The actuator limits of ``surfaces`` (the law's rows)."""
+        cols = [SURFACES.index(name) for name in surfaces]
+        return ActuatorLimits(position=self.limits.position[cols], rate=self.limits.rate[cols])
 
     def _merged(self, params: list[Parameter]) -> dict[str, object]:
         values = {key: self.get_parameter(key).value for key in GAIN_PARAMETERS}
@@ -283,6 +302,7 @@ class SasNode(Node):
 
     def _apply(self, params: list[Parameter]) -> None:
         self._configure()
+        self._surface_limits = self._limits_of(self.surfaces)
         if any(p.name in GAIN_PARAMETERS for p in params):
             values = {key: self.get_parameter(key).value for key in GAIN_PARAMETERS}
             if self._blends(values):
@@ -347,8 +367,8 @@ class SasNode(Node):
         line = self.samples.add(topic, rejection)
         self.get_logger().warning(f"rejected {line}", throttle_duration_sec=1.0)
 
-    def _check_stamp(self, stamp) -> tuple[int, str] | Rejection:
-        t_ns = stamp_to_ns(stamp.sec, stamp.nanosec)
+    def _check_stamp(self, sec: int, nanosec: int) -> tuple[int, str] | Rejection:
+        t_ns = stamp_to_ns(sec, nanosec)
         if isinstance(t_ns, Rejection):
             return t_ns
         if self._last_ns is None:
@@ -356,14 +376,16 @@ class SasNode(Node):
         verdict = classify_stamp(t_ns, self._last_ns, self._policy)
         return verdict if isinstance(verdict, Rejection) else (t_ns, verdict)
 
-    def _on_command(self, msg: TwistStamped) -> None:
-        twist = msg.twist
-        problem = check_finite("twist", (twist.linear.x, twist.linear.y, twist.linear.z,
-                                         twist.angular.x, twist.angular.y, twist.angular.z))
-        if problem is None and msg.header.frame_id != COMMAND_FRAME:
-            problem = Rejection("malformed",
-                                f"frame_id {msg.header.frame_id!r} is not {COMMAND_FRAME}")
-        verdict = self._check_stamp(msg.header.stamp)
+    def _on_command(self, data: bytes) -> None:
+        try:
+            msg = self._command_reader.decode(data)
+        except WireError as exc:
+            self._reject(COMMAND_TOPIC, Rejection("malformed", str(exc)))
+            return
+        problem = check_finite("twist", msg.values)
+        if problem is None and msg.frame_id != COMMAND_FRAME:
+            problem = Rejection("malformed", f"frame_id {msg.frame_id!r} is not {COMMAND_FRAME}")
+        verdict = self._check_stamp(msg.sec, msg.nanosec)
         if problem is None and isinstance(verdict, Rejection):
             problem = verdict
         if problem is not None:
@@ -375,17 +397,25 @@ class SasNode(Node):
             self.get_logger().info("pitch-rate commands are back")
         if len(self._commands) >= MAX_COMMANDS:
             self._commands.pop(min(self._commands))
-        self._commands[stamp] = twist.angular.y
+        self._commands[stamp] = msg.values[4]
         pending = self._pending
         if pending is not None and pending[0] == stamp:
             self._pending = None
             self._answer(pending[1], pending[0], self._commands.pop(stamp))
 
-    def _on_sample(self, msg: JointState) -> None:
+    def _on_sample(self, data: bytes) -> None:
         topic = self.samples_topic
-        problem = (check_joint_arrays(msg.name, msg.position, msg.velocity, msg.effort)
-                   or check_names(msg.name, KNOWN_SIGNALS, self.names))
-        verdict = problem or self._check_stamp(msg.header.stamp)
+        try:
+            msg = self._samples_reader.decode(data)
+        except WireError as exc:
+            self._reject(topic, Rejection("malformed", str(exc)))
+            return
+        problem = check_joint_arrays(msg.name, msg.position, msg.velocity, msg.effort)
+        if problem is None and msg.name is not self._checked_names:
+            problem = check_names(msg.name, KNOWN_SIGNALS, self.names)
+            if problem is None:
+                self._checked_names = msg.name
+        verdict = problem or self._check_stamp(msg.sec, msg.nanosec)
         if isinstance(verdict, Rejection):
             self._reject(topic, verdict)
             return
@@ -395,7 +425,7 @@ class SasNode(Node):
             del self._commands[old]
         theta_c = self._commands.pop(stamp, None)
         if theta_c is None:
-            if not self.command_lost and self.count_publishers(COMMAND_TOPIC) > 0:
+            if not self.command_lost and self._command_sub.get_publisher_count() > 0:
                 self._pending = (stamp, msg)
                 self._pending_since = time.monotonic()
                 return
@@ -417,24 +447,20 @@ class SasNode(Node):
                                   f"{waited:.3f} s: theta_c = 0 until commands arrive")
         self._answer(msg, stamp, 0.0)
 
-    def _answer(self, msg: JointState, stamp: int, theta_c: float) -> None:
-        index = self._indices(tuple(msg.name))
+    def _answer(self, msg: JointSample, stamp: int, theta_c: float) -> None:
+        index = self._indices(msg.name)
         y = from_si(self.names, [msg.position[i] for i in index])
         law = self._law_at(stamp)
         u = law.command(y, self.u_prev, theta_c)
         u = self._limit(u)
         self.u_prev = u
-        out = JointState(name=list(self.surfaces), position=to_si(self.surfaces, u).tolist())
-        out.header.stamp = msg.header.stamp
-        self._pub.publish(out)
+        self._pub.publish(self._surfaces_writer.encode(msg.sec, msg.nanosec,
+                                                     to_si(self.surfaces, u).tolist()))
         self.answered += 1
 
     def _limit(self, u: np.ndarray) -> np.ndarray:
         """Count (and with limits.enabled clip) commands beyond the actuator limits."""
-        cols = [SURFACES.index(name) for name in self.surfaces]
-        limits = ActuatorLimits(position=self.limits.position[cols],
-                                rate=self.limits.rate[cols])
-        result = apply_limits(u, self.u_prev, self.dt, limits)
+        result = apply_limits(u, self.u_prev, self.dt, self._surface_limits)
         if result.saturated:
             self.saturated += 1
             self._saturated_since_report += 1

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from types import SimpleNamespace
 
 import pytest
 
@@ -17,6 +16,7 @@ from fsw_gust.sample_checks import (
     format_ns,
     stamp_to_ns,
 )
+from fsw_plant.wire import JointSample
 
 POLICY = StampPolicy(past_tolerance_ns=0, future_horizon_ns=NS_PER_S)
 
@@ -76,9 +76,7 @@ def test_joint_arrays():
 
 def test_check_joint_state_order_and_result():
     def msg(sec, nanosec, position):
-        stamp = SimpleNamespace(sec=sec, nanosec=nanosec)
-        return SimpleNamespace(header=SimpleNamespace(stamp=stamp), name=["a"],
-                               position=position, velocity=[], effort=[])
+        return JointSample(sec, nanosec, "", ("a",), tuple(position), (), ())
 
     assert check_joint_state(msg(1, 0, [0.0]), None, POLICY) == (NS_PER_S, "new")
     assert check_joint_state(msg(1, 0, [0.0]), NS_PER_S, POLICY) == (NS_PER_S, "repeat")
