@@ -7,7 +7,12 @@ per hop, no model), same executor, in one process and in three processes. Graph:
 fsw_gust_injector + fsw_sas (flexible plant, six measurements, lockstep), in one process and
 one process per node. Steps/s are counted by the plant from its first published step to the
 last (start-up excluded). Realtime: plant + SAS in one process at 500 Hz; the plant measures
-measurement-to-surface latency and missed samples. Prints a table.
+measurement-to-surface latency and missed samples. Its ceilings, measured in the same run for
+the same length at the same rate: a bare rclpy timer node whose JointState is echoed by a
+second node in the same executor (a tick is missed when the echo of the previous tick is not
+back), and a bare Python loop sleeping to the same deadlines (no ROS: how often this machine
+wakes a thread more than a period late, which no program on it can beat without a real-time
+kernel). Prints tables.
 """
 
 from __future__ import annotations
@@ -76,6 +81,81 @@ class ChainNode(Node):
         return self.k / (self.t1 - self.t0) if self.t1 else float("nan")
 
 
+class TickNode(Node):
+    """The bare realtime ceiling: a timer at ``dt`` publishes a JointState; an echo node answers
+    it; a tick before the answer to the previous tick counts as missed."""
+
+    def __init__(self, context: Context, dt: float, ticks: int) -> None:
+        super().__init__("bench_ticker", context=context)
+        self.dt, self.ticks, self.k, self.missed, self.answered = dt, ticks, 0, 0, True
+        self.pub = self.create_publisher(JointState, HOPS[0], DATA_QOS)
+        self.sub = self.create_subscription(JointState, HOPS[1], self._on_echo, DATA_QOS)
+
+    def start(self) -> None:
+        self._timer = self.create_timer(self.dt, self._on_tick)
+
+    def _on_tick(self) -> None:
+        if self.k >= self.ticks:
+            self._timer.cancel()
+            return
+        if not self.answered:
+            self.missed += 1
+        self.answered = False
+        self.k += 1
+        msg = JointState(name=["q"], position=[float(self.k)])
+        self.pub.publish(msg)
+
+    def _on_echo(self, msg: JointState) -> None:
+        if msg.position[0] == float(self.k):
+            self.answered = True
+
+
+class EchoNode(Node):
+    def __init__(self, context: Context) -> None:
+        super().__init__("bench_echo", context=context)
+        self.pub = self.create_publisher(JointState, HOPS[1], DATA_QOS)
+        self.create_subscription(JointState, HOPS[0], self.pub.publish, DATA_QOS)
+
+
+def realtime_ceiling(seconds: float, dt: float, executor_kind: str) -> tuple[int, int]:
+    """(ticks, missed) of the bare timer + echo pair at ``dt`` for ``seconds`` s."""
+    context = Context()
+    rclpy.init(context=context)
+    executor = make_executor(executor_kind, context)
+    echo = EchoNode(context)
+    ticker = TickNode(context, dt, round(seconds / dt))
+    executor.add_node(echo)
+    executor.add_node(ticker)
+    try:
+        spin_nodes([ticker, echo], executor, lambda: (ticker.pub.get_subscription_count()
+                                                      and ticker.sub.get_publisher_count()), 10.0)
+        time.sleep(0.3)
+        ticker.start()
+        spin_nodes([ticker, echo], executor, lambda: ticker.k >= ticker.ticks, seconds + 30.0)
+        return ticker.k, ticker.missed
+    finally:
+        executor.shutdown(timeout_sec=2.0)
+        ticker.destroy_node()
+        echo.destroy_node()
+        rclpy.shutdown(context=context)
+
+
+def sleep_jitter(seconds: float, dt: float) -> dict[str, float]:
+    """A bare loop sleeping to deadlines k dt: wake-up lateness median, p99, max (s) and the
+    count of wake-ups later than 0.9 dt."""
+    n = round(seconds / dt)
+    start = time.perf_counter()
+    late = []
+    for k in range(1, n + 1):
+        wait = start + k * dt - time.perf_counter()
+        if wait > 0.0:
+            time.sleep(wait)
+        late.append(time.perf_counter() - (start + k * dt))
+    late.sort()
+    return {"median": late[n // 2], "p99": late[int(0.99 * n)], "max": late[-1],
+            "over": sum(value > 0.9 * dt for value in late)}
+
+
 def spin_nodes(nodes: list[Node], executor, done, timeout: float) -> None:
     deadline = time.monotonic() + timeout
     while not done() and time.monotonic() < deadline:
@@ -134,7 +214,8 @@ def graph_config(steps: int, executor_kind: str, mode: str = "lockstep", dt: flo
                  duration: float | None = None) -> GraphConfig:
     return GraphConfig(flexible=True, dt=dt, mode=mode,
                        duration=steps * dt if duration is None else duration,
-                       gains=design_gain_set(1000.0, flexible=True), injection=calm,
+                       gains=design_gain_set(1000.0, flexible=True),
+                       injection=calm if mode == "lockstep" else None,
                        executor=executor_kind, lockstep_timeout=5.0)
 
 
@@ -191,13 +272,22 @@ def main() -> int:
     print(f"  {'':22s} {'ceiling (3-hop)':>16s} {'graph':>10s} {'ratio':>7s}")
     for name, ceiling, graph in rows:
         print(f"  {name:22s} {ceiling:13.0f}/s {graph:8.0f}/s {graph / ceiling:7.2f}")
+    seconds, dt = args.realtime_seconds, 0.002
     rt = graph_one_process(0, args.executor, nodes=("plant", "sas"), mode="realtime",
-                           dt=0.002, duration=args.realtime_seconds)
+                           dt=dt, duration=seconds)
     v = rt.diagnostics_values()
-    print(f"\nrealtime 500 Hz, plant + SAS in one process, {args.realtime_seconds:g} s:")
-    print(f"  steps {v['step']}, missed {v['missed_samples']}, late {v['late_samples']}, "
-          f"latency median {float(v['latency_median_s']) * 1e6:.0f} us, "
-          f"p99 {float(v['latency_p99_s']) * 1e6:.0f} us")
+    ticks, bare_missed = realtime_ceiling(seconds, dt, args.executor)
+    jitter = sleep_jitter(seconds, dt)
+    print(f"\nrealtime 500 Hz, {seconds:g} s, executor = {args.executor}")
+    print(f"  {'':34s} {'steps':>7s} {'missed':>7s} {'latency median':>15s} {'p99':>8s} "
+          f"{'max':>8s}")
+    print(f"  {'graph: plant + SAS, one process':34s} {v['step']:7d} {v['missed_samples']:7d} "
+          f"{float(v['latency_median_s']) * 1e6:12.0f} us {float(v['latency_p99_s']) * 1e6:5.0f}"
+          f" us {float(v['latency_max_s']) * 1e6:5.0f} us")
+    print(f"  {'ceiling: bare timer + echo':34s} {ticks:7d} {bare_missed:7d}")
+    print(f"  {'machine: sleep loop, no ROS':34s} {round(seconds / dt):7d} {jitter['over']:7d} "
+          f"{jitter['median'] * 1e6:12.0f} us {jitter['p99'] * 1e6:5.0f} us "
+          f"{jitter['max'] * 1e6:5.0f} us   (wake-up lateness; missed = later than 0.9 dt)")
     return 0
 
 

@@ -20,9 +20,10 @@ are ignored. Step 0 is published ``start_delay`` s after a ``/fsw/measurements``
 discovered. If nothing arrives within ``lockstep_timeout`` s of wall time the plant logs it,
 publishes an ERROR on /diagnostics and republishes step k (a late peer can still answer).
 
-Realtime (``mode = realtime``): a wall timer at dt advances with whatever surfaces/gust were
-last received; a step whose surfaces were not back before the next tick counts as missed, a
-reply arriving after that as late; measurement-to-surface latency is reported on /diagnostics.
+Realtime (``mode = realtime``): once the same peers are discovered (and ``start_delay`` has
+passed), a wall timer at dt advances with whatever surfaces/gust were last received; a step
+whose surfaces were not back before the next tick counts as missed, a reply arriving after that
+as late; measurement-to-surface latency is reported on /diagnostics.
 
 Parameters: ``velocity_ft_s`` (ft/s, the paper's unit, settable at run time: re-linearizes and
 re-discretizes, the state is kept), ``flexible``, ``dt`` (s), ``mode``, ``duration`` (s of sim
@@ -57,8 +58,6 @@ from __future__ import annotations
 
 import math
 import time
-from collections import deque
-from collections.abc import Sequence
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
@@ -95,6 +94,7 @@ from fsw_plant.actuators import (
 from fsw_plant.aircraft import load_aircraft
 from fsw_plant.discrete import discretize
 from fsw_plant.envelope import DepartureBounds, departure
+from fsw_plant.latency import LatencyHistogram
 from fsw_plant.model import INPUTS, SURFACES, VELOCITY_RANGE, linearize
 from fsw_plant.parameters import load_parameters
 from fsw_plant.ros_runtime import DATA_QOS, ERROR, OK, WARN, StopFlag, diagnostic_array, status
@@ -123,10 +123,6 @@ def _descriptor(text: str, low: float | None = None, high: float | None = None,
                                read_only=read_only)
 
 
-def _percentile(values: Sequence[float], p: float) -> float:
-    return float(np.percentile(np.asarray(values), p)) if values else math.nan
-
-
 class PlantNode(Node):
     """Thin ROS adapter around fsw_plant.model/discrete; see the module docstring."""
 
@@ -151,14 +147,14 @@ class PlantNode(Node):
         self.declare_parameter("lockstep_timeout", 1.0, _descriptor(
             "wall time without an answer before a lockstep timeout is reported, s", 0.01, 3600.0))
         self.declare_parameter("expect_gust", False, ParameterDescriptor(
-            description="lockstep: do not publish step 0 before a /fsw/gust publisher exists",
+            description="do not publish step 0 before a /fsw/gust publisher exists",
             read_only=True))
         self.declare_parameter("min_state_subscribers", 0, ParameterDescriptor(
-            description="lockstep: do not publish step 0 before /fsw/state has this many "
+            description="do not publish step 0 before /fsw/state has this many "
             "subscribers (observers such as a recorder or a test probe miss nothing)",
             integer_range=[IntegerRange(from_value=0, to_value=100, step=1)], read_only=True))
         self.declare_parameter("start_delay", 0.2, _descriptor(
-            "lockstep: wall time between discovering the peers and publishing step 0, so "
+            "wall time between discovering the peers and publishing step 0, so "
             "that every discovered endpoint is matched, s", 0.0, 60.0, True))
         self.declare_parameter("exit_at_end", True, ParameterDescriptor(
             description="ask the process to exit when duration is reached", read_only=True))
@@ -218,7 +214,7 @@ class PlantNode(Node):
         self.timeouts = 0
         self.missed = 0
         self.late = 0
-        self.latencies: deque[float] = deque(maxlen=200_000)
+        self.latencies = LatencyHistogram()
         self._surfaces: np.ndarray | None = None
         self._gust: float | None = None
         self._published_at: dict[int, float] = {}
@@ -252,14 +248,8 @@ class PlantNode(Node):
         self._gust_sub = self.create_subscription(Vector3Stamped, "/fsw/gust", self._on_gust,
                                                   DATA_QOS, raw=True)
         self.create_timer(1.0, self._publish_diagnostics)
-        if self.mode == "lockstep":
-            timeout = float(p("lockstep_timeout").value)
-            self._watchdog = self.create_timer(min(0.05, timeout / 4.0), self._on_watchdog)
-        else:
-            self._ticker = self.create_timer(self.dt, self._on_tick)
-            self.started = True
-            self.started_at = time.monotonic()
-            self._publish_sample()
+        timeout = float(p("lockstep_timeout").value)
+        self._watchdog = self.create_timer(min(0.05, timeout / 4.0), self._on_watchdog)
 
     # -- model ------------------------------------------------------------------------------
     def _configure_reliability(self) -> None:
@@ -424,7 +414,7 @@ class PlantNode(Node):
             k_reply = t_ns // self.dt_ns if t_ns % self.dt_ns == 0 else -1
             sent = self._published_at.get(k_reply)
             if sent is not None:
-                self.latencies.append(time.perf_counter() - sent)
+                self.latencies.add(time.perf_counter() - sent)
         if self.finished:
             return
         if self.mode == "realtime":
@@ -543,6 +533,9 @@ class PlantNode(Node):
                     self.get_parameter("start_delay").value):
                 self.started = True
                 self.started_at = time.monotonic()
+                if self.mode == "realtime":
+                    self._watchdog.cancel()
+                    self._ticker = self.create_timer(self.dt, self._on_tick)
                 self._publish_sample()
                 return
             if not missing:
@@ -562,8 +555,13 @@ class PlantNode(Node):
         if waited < float(self.get_parameter("lockstep_timeout").value):
             return
         self.timeouts += 1
-        self._timeout_reason = (f"lockstep timeout: no {what} for t = {self.t_ns * 1e-9:.6f} s "
-                                f"(step {self.k}) after {waited:.3f} s")
+        if self.started:
+            self._timeout_reason = (f"lockstep timeout: no {what} for t = "
+                                    f"{self.t_ns * 1e-9:.6f} s (step {self.k}) after "
+                                    f"{waited:.3f} s")
+        else:
+            self._timeout_reason = (f"{self.mode} start timeout: step 0 is still waiting for "
+                                    f"{what} after {waited:.3f} s")
         self.get_logger().error(self._timeout_reason)
         if self.started and what == "surfaces":
             self._enter_failsafe(self._timeout_reason)
@@ -592,13 +590,14 @@ class PlantNode(Node):
         return self.k / (self.finished_at - self.started_at)
 
     def diagnostics_values(self) -> dict[str, object]:
-        lat = list(self.latencies)
+        lat = self.latencies
         return {
             "mode": self.mode, "step": self.k, "sim_time_s": f"{self.t_ns * 1e-9:.9f}",
             "velocity_ft_s": self.velocity_ft_s, "flexible": self.flexible,
             "lockstep_timeouts": self.timeouts, "missed_samples": self.missed,
-            "late_samples": self.late, "latency_median_s": f"{_percentile(lat, 50):.6g}",
-            "latency_p99_s": f"{_percentile(lat, 99):.6g}", "latency_count": len(lat),
+            "late_samples": self.late, "latency_median_s": f"{lat.percentile(50):.6g}",
+            "latency_p99_s": f"{lat.percentile(99):.6g}", "latency_max_s": f"{lat.max:.6g}",
+            "latency_count": lat.count,
             "finished": self.finished, "failsafe_active": self.failsafe_active,
             "failsafe_recoveries": len(self.recoveries), "gust_lost": self.gust_lost,
             "gust_losses": self.gust_losses, "departed": self.departed or "no",
