@@ -1,9 +1,14 @@
 """Lockstep throughput of the node graph against a bare rclpy ceiling; realtime latency.
 
-    python benchmarks/bench_graph.py [--steps 5000] [--realtime-seconds 30] [--executor events]
+    python benchmarks/bench_graph.py [--steps 20000] [--repeats 3] [--realtime-seconds 30]
+                                     [--executor events]
 
-Ceiling: a bare 3-hop JointState chain plant -> injector -> controller -> plant (one message
-per hop, no model), same executor, in one process and in three processes. Graph: fsw_plant +
+Ceiling (DESIGN.md): a bare 3-hop JointState chain plant -> injector -> controller -> plant
+(one message per hop, no model, a new message object per hop), same executor, in one process
+and in three processes. Beside it, for reference, the same chain relaying serialized messages
+(raw subscriptions, bytes published as received): what the transport alone costs, the floor
+under the graph's own serialized samples (fsw_plant.wire). Each lockstep figure is the median
+of ``--repeats`` runs, ceiling and graph interleaved. Graph: fsw_plant +
 fsw_gust_injector + fsw_sas (flexible plant, six measurements, lockstep), in one process and
 one process per node. Steps/s are counted by the plant from its first published step to the
 last (start-up excluded). Realtime: plant + SAS in one process at 500 Hz; the plant measures
@@ -20,6 +25,7 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import statistics
 import subprocess
 import sys
 import time
@@ -27,6 +33,7 @@ import time
 import rclpy
 from rclpy.context import Context
 from rclpy.node import Node
+from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
@@ -43,14 +50,14 @@ class ChainNode(Node):
     """One hop of the bare chain: relays JointState from one topic to the next; the 'plant'
     hop starts the chain and counts round trips."""
 
-    def __init__(self, context: Context, role: str, steps: int) -> None:
+    def __init__(self, context: Context, role: str, steps: int, raw: bool = False) -> None:
         super().__init__(f"bench_{role}", context=context)
-        self.role, self.steps, self.k = role, steps, 0
+        self.role, self.steps, self.k, self.raw = role, steps, 0, raw
         self.t0 = self.t1 = 0.0
         source, sink = {"plant": (HOPS[2], HOPS[0]), "injector": (HOPS[0], HOPS[1]),
                         "controller": (HOPS[1], HOPS[2])}[role]
         self.pub = self.create_publisher(JointState, sink, DATA_QOS)
-        self.create_subscription(JointState, source, self._relay, DATA_QOS)
+        self.create_subscription(JointState, source, self._relay, DATA_QOS, raw=raw)
         if role == "plant":
             self._starter = self.create_timer(0.05, self._start)
 
@@ -59,9 +66,13 @@ class ChainNode(Node):
             self._starter.cancel()
             time.sleep(0.3)
             self.t0 = time.monotonic()
-            self._send(JointState(name=["q"], position=[0.0]))
+            first = JointState(name=["q"], position=[0.0])
+            self._send(serialize_message(first) if self.raw else first)
 
-    def _send(self, msg: JointState) -> None:
+    def _send(self, msg: JointState | bytes) -> None:
+        if self.raw:
+            self.pub.publish(msg)
+            return
         out = JointState(name=list(msg.name), position=list(msg.position))
         out.header.stamp = msg.header.stamp
         self.pub.publish(out)
@@ -162,11 +173,12 @@ def spin_nodes(nodes: list[Node], executor, done, timeout: float) -> None:
         executor.spin_once(timeout_sec=0.05)
 
 
-def chain_one_process(steps: int, executor_kind: str) -> float:
+def chain_one_process(steps: int, executor_kind: str, raw: bool = False) -> float:
     context = Context()
     rclpy.init(context=context)
     executor = make_executor(executor_kind, context)
-    nodes = [ChainNode(context, role, steps) for role in ("plant", "injector", "controller")]
+    nodes = [ChainNode(context, role, steps, raw)
+             for role in ("plant", "injector", "controller")]
     for node in nodes:
         executor.add_node(node)
     try:
@@ -179,12 +191,12 @@ def chain_one_process(steps: int, executor_kind: str) -> float:
         rclpy.shutdown(context=context)
 
 
-def chain_role(role: str, steps: int, executor_kind: str) -> None:
+def chain_role(role: str, steps: int, executor_kind: str, raw: bool) -> None:
     """Child process of the three-process chain; the plant prints its rate."""
     context = Context()
     rclpy.init(context=context)
     executor = make_executor(executor_kind, context)
-    node = ChainNode(context, role, steps)
+    node = ChainNode(context, role, steps, raw)
     executor.add_node(node)
     try:
         spin_nodes([node], executor, lambda: node.t1 > 0, 120.0)
@@ -196,8 +208,9 @@ def chain_role(role: str, steps: int, executor_kind: str) -> None:
         rclpy.shutdown(context=context)
 
 
-def chain_processes(steps: int, executor_kind: str) -> float:
-    me = [sys.executable, __file__, "--steps", str(steps), "--executor", executor_kind]
+def chain_processes(steps: int, executor_kind: str, raw: bool = False) -> float:
+    me = [sys.executable, __file__, "--steps", str(steps), "--executor", executor_kind,
+          *(["--raw-chain"] if raw else [])]
     others = [subprocess.Popen([*me, "--chain-role", r]) for r in ("injector", "controller")]
     try:
         out = subprocess.run([*me, "--chain-role", "plant"], capture_output=True, text=True,
@@ -252,26 +265,39 @@ def graph_processes(steps: int, executor_kind: str) -> float:
 
 def main() -> int:
     p = argparse.ArgumentParser(description="node-graph benchmark")
-    p.add_argument("--steps", type=int, default=5000)
+    p.add_argument("--steps", type=int, default=20000)
+    p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--realtime-seconds", type=float, default=30.0)
     p.add_argument("--executor", choices=("events", "single"), default="events")
     p.add_argument("--chain-role", help=argparse.SUPPRESS)
+    p.add_argument("--raw-chain", action="store_true", help=argparse.SUPPRESS)
     args = p.parse_args()
     if args.chain_role:
-        chain_role(args.chain_role, args.steps, args.executor)
+        chain_role(args.chain_role, args.steps, args.executor, args.raw_chain)
         return 0
+    if args.steps < 1 or args.repeats < 1 or args.realtime_seconds <= 0.0:
+        p.error("--steps and --repeats must be >= 1 and --realtime-seconds > 0")
+    layouts = {
+        "one process": (lambda raw: chain_one_process(args.steps, args.executor, raw),
+                        lambda: graph_one_process(args.steps, args.executor).steps_per_second),
+        "one process per node": (lambda raw: chain_processes(args.steps, args.executor, raw),
+                                 lambda: graph_processes(args.steps, args.executor)),
+    }
     rows = []
-    ceiling_1 = chain_one_process(args.steps, args.executor)
-    plant = graph_one_process(args.steps, args.executor)
-    graph_1 = plant.steps_per_second
-    rows.append(("one process", ceiling_1, graph_1))
-    ceiling_n = chain_processes(args.steps, args.executor)
-    graph_n = graph_processes(args.steps, args.executor)
-    rows.append(("one process per node", ceiling_n, graph_n))
-    print(f"\nlockstep, executor = {args.executor}, {args.steps} steps")
-    print(f"  {'':22s} {'ceiling (3-hop)':>16s} {'graph':>10s} {'ratio':>7s}")
-    for name, ceiling, graph in rows:
-        print(f"  {name:22s} {ceiling:13.0f}/s {graph:8.0f}/s {graph / ceiling:7.2f}")
+    for name, (chain, graph) in layouts.items():
+        runs = []
+        for r in range(args.repeats):
+            print(f"lockstep {name}: run {r + 1} of {args.repeats}", file=sys.stderr, flush=True)
+            runs.append((chain(False), graph(), chain(True)))
+        ceiling, ours, raw = (statistics.median(column) for column in zip(*runs, strict=True))
+        rows.append((name, ceiling, ours, raw))
+    print(f"\nlockstep, executor = {args.executor}, {args.steps} steps, median of "
+          f"{args.repeats}")
+    print(f"  {'':22s} {'ceiling (3-hop)':>16s} {'graph':>10s} {'ratio':>7s}   "
+          f"{'raw-bytes chain':>16s} {'ratio':>6s}")
+    for name, ceiling, ours, raw in rows:
+        print(f"  {name:22s} {ceiling:13.0f}/s {ours:8.0f}/s {ours / ceiling:7.2f}   "
+              f"{raw:13.0f}/s {ours / raw:6.2f}")
     seconds, dt = args.realtime_seconds, 0.002
     rt = graph_one_process(0, args.executor, nodes=("plant", "sas"), mode="realtime",
                            dt=dt, duration=seconds)

@@ -44,10 +44,8 @@ class LimitedCommand:
     applied: np.ndarray
     position_limited: np.ndarray
     rate_limited: np.ndarray
-
-    @property
-    def saturated(self) -> bool:
-        return bool(np.any(self.position_limited) or np.any(self.rate_limited))
+    #: Whether any limit was active on any surface.
+    saturated: bool
 
 
 def apply_limits(command: np.ndarray, previous: np.ndarray, dt: float,
@@ -59,17 +57,19 @@ def apply_limits(command: np.ndarray, previous: np.ndarray, dt: float,
     command = np.asarray(command, dtype=float)
     previous = np.asarray(previous, dtype=float)
     step = limits.rate * dt
+    if all(p - r <= c <= p + r and abs(c) <= m for c, p, r, m in zip(
+            command.tolist(), previous.tolist(), step.tolist(), limits.position.tolist(),
+            strict=True)):
+        none = np.zeros(command.shape, dtype=bool)
+        return LimitedCommand(command, none, none, saturated=False)
     low, high = previous - step, previous + step
     rate_limited = (command < low) | (command > high)
-    if not rate_limited.any():
-        position_limited = np.abs(command) > limits.position
-        if not position_limited.any():
-            return LimitedCommand(command, position_limited, rate_limited)
     rated = np.where(rate_limited, np.clip(command, low, high), command)
     position_limited = np.abs(rated) > limits.position
     applied = np.where(position_limited, np.clip(rated, -limits.position, limits.position),
                        rated)
-    return LimitedCommand(applied, position_limited, rate_limited)
+    return LimitedCommand(applied, position_limited, rate_limited,
+                          saturated=bool(rate_limited.any() or position_limited.any()))
 
 
 def limit_values_problem(name: str, value: object, surfaces: int = 2) -> str:

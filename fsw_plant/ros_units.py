@@ -28,18 +28,24 @@ _TO_SI: dict[str, float] = {"gust": M_PER_FT, "airspeed": M_PER_FT}
 
 
 @lru_cache(maxsize=64)
-def _scales(names: tuple[str, ...]) -> np.ndarray:
-    return np.array([_TO_SI.get(n, 1.0) for n in names])
+def _scales(names: tuple[str, ...]) -> np.ndarray | None:
+    """Per-name scale to SI, or None when every scale is 1 (nothing to convert)."""
+    scales = np.array([_TO_SI.get(n, 1.0) for n in names])
+    return None if np.all(scales == 1.0) else scales
 
 
 def to_si(names: Sequence[str], values: np.ndarray) -> np.ndarray:
     """Values in the paper's units -> SI topic units, element-wise by signal name."""
-    return np.asarray(values, dtype=float) * _scales(tuple(names))
+    scales = _scales(tuple(names))
+    values = np.asarray(values, dtype=float)
+    return values if scales is None else values * scales
 
 
 def from_si(names: Sequence[str], values: Sequence[float]) -> np.ndarray:
     """SI topic values -> the paper's units, element-wise by signal name."""
-    return np.asarray(values, dtype=float) / _scales(tuple(names))
+    scales = _scales(tuple(names))
+    values = np.asarray(values, dtype=float)
+    return values if scales is None else values / scales
 
 
 def gust_from_si(w_m_s: float) -> float:
