@@ -17,7 +17,7 @@ import numpy as np
 
 from fsw_plant import linearize, linearize_batch, paper
 from fsw_plant.model import INPUTS, state_names
-from fsw_sas.implementation import output_feedback_law
+from fsw_sas.implementation import output_feedback_gains, output_feedback_law
 from fsw_sas.locus import velocity_locus
 from fsw_sas.modal import modal_measures_over_velocity, selection
 from fsw_sas.responses import sharp_gust_response
@@ -40,9 +40,9 @@ def closed_loop_matrices(velocities: np.ndarray, flexible: bool, gain: np.ndarra
     Bs = B[:, :, cols]
     if not outputs:
         return A + Bs @ gain
-    Cy, Dy = C[:, :4], D[:, :4][:, :, cols]
-    loop = np.eye(len(surfaces)) - gain @ Dy
-    return A + Bs @ np.linalg.solve(loop, gain @ Cy)
+    Cy, Dy, Dw = C[:, :4], D[:, :4][:, :, cols], D[:, :4][:, :, [INPUTS.index("gust")]]
+    K_x, _, _ = output_feedback_gains(gain, np.zeros(len(surfaces)), Cy, Dy, Dw)
+    return A + Bs @ K_x
 
 
 def plot_locus(ax, velocities: np.ndarray, branches: np.ndarray, title: str) -> None:

@@ -14,7 +14,7 @@ previous step when t_k is sampled; the sample v_k received for t_k is held over 
 
 Lockstep protocol (``mode = lockstep``): the plant publishes clock, state and measurements of
 step k, then advances to k+1 only when surfaces stamped t_k have arrived and, if any
-``/fsw/gust`` publisher is matched at that moment, the gust stamped t_k. Messages with other stamps
+``/fsw/gust`` publisher exists at that moment, the gust stamped t_k. Messages with other stamps
 are ignored. Step 0 is published ``start_delay`` s after a ``/fsw/measurements`` subscriber and a
 ``/fsw/surfaces`` publisher (and, with ``expect_gust``, a ``/fsw/gust`` publisher) are
 discovered. If nothing arrives within ``lockstep_timeout`` s of wall time the plant logs it,
@@ -480,12 +480,17 @@ class PlantNode(Node):
         if self._surfaces is None:
             return
         if self._gust is None:
-            if not self.gust_lost and self._gust_sub.get_publisher_count() > 0:
+            if not self.gust_lost and self._gust_source():
                 return
             self._gust = 0.0
         surfaces, gust = self._surfaces, self._gust
         self._surfaces, self._gust = None, None
         self._advance(surfaces, gust)
+
+    def _gust_source(self) -> bool:
+        """Whether a /fsw/gust publisher exists: matched to our subscription (cheap, every
+        step), or, before the match, discovered in the graph."""
+        return self._gust_sub.get_publisher_count() > 0 or self.count_publishers("/fsw/gust") > 0
 
     def _on_tick(self) -> None:
         if self.finished:

@@ -69,6 +69,26 @@ def output_gains(G_x: np.ndarray, G_thetac: np.ndarray, C: np.ndarray,
     return G_y, G_c
 
 
+def output_feedback_gains(G_y: np.ndarray, G_thetac: np.ndarray, C: np.ndarray,
+                          D_s: np.ndarray, D_w: np.ndarray
+                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Eqs. (9)/(12) on arrays, stacked over leading dimensions: the law u = G_y y +
+    G_thetac theta_c with y = C x + D_s u + D_w w, solved for u = K_x x + K_w w + K_c theta_c.
+
+    G_y (..., m, p), G_thetac (..., m), C (..., p, n), D_s (..., p, m), D_w (..., p, d).
+    Returns K_x (..., m, n), K_w (..., m, d), K_c (..., m). Raises ImplementationError if an
+    I - G_y D_s is singular (condition number above 1e12).
+    """
+    loop = np.eye(G_y.shape[-2]) - G_y @ D_s
+    cond = np.linalg.cond(loop)
+    if np.any(~(cond <= 1e12)):
+        raise ImplementationError("I - G_y D is singular: the algebraic loop has no solution")
+    K_x = np.linalg.solve(loop, G_y @ C)
+    K_w = np.linalg.solve(loop, G_y @ D_w)
+    K_c = np.linalg.solve(loop, np.asarray(G_thetac)[..., None])[..., 0]
+    return K_x, K_w, K_c
+
+
 def output_feedback_law(design: Design, plant: control.StateSpace,
                         outputs: tuple[str, ...] = MEASUREMENTS) -> OutputFeedbackLaw:
     """Eq. (8): output gains from the state gains with C, D of ``plant`` (the design model).
@@ -127,10 +147,5 @@ def output_feedback_loop(plant: control.StateSpace, law: OutputFeedbackLaw) -> c
     cols = _columns(plant, law.surfaces)
     w_cols = [plant.input_labels.index(d) for d in DISTURBANCES]
     C, Ds, Dw = plant.C[rows], plant.D[np.ix_(rows, cols)], plant.D[np.ix_(rows, w_cols)]
-    loop = np.eye(len(law.surfaces)) - law.G_y @ Ds
-    if np.linalg.cond(loop) > 1e12:
-        raise ImplementationError("I - G_y D is singular: the algebraic loop has no solution")
-    K_x = np.linalg.solve(loop, law.G_y @ C)
-    K_w = np.linalg.solve(loop, law.G_y @ Dw)
-    K_c = np.linalg.solve(loop, law.G_thetac)
+    K_x, K_w, K_c = output_feedback_gains(law.G_y, law.G_thetac, C, Ds, Dw)
     return _closed_system(plant, law.surfaces, K_x, K_w, K_c, "output_feedback")

@@ -2,7 +2,7 @@
 
 For each ``/fsw/measurements`` sample (or ``/fsw/state`` with ``feedback = state``, the
 state-feedback variant) it publishes ``/fsw/surfaces`` (JointState, ``gains.surfaces`` in rad)
-stamped with that sample's time. If a ``/fsw/pitch_rate_command`` publisher is matched, it first
+stamped with that sample's time. If a ``/fsw/pitch_rate_command`` publisher exists, it first
 waits for the command with the same stamp (theta_c = ``twist.angular.y``, rad/s); otherwise
 theta_c = 0.
 
@@ -425,13 +425,19 @@ class SasNode(Node):
             del self._commands[old]
         theta_c = self._commands.pop(stamp, None)
         if theta_c is None:
-            if not self.command_lost and self._command_sub.get_publisher_count() > 0:
+            if not self.command_lost and self._command_source():
                 self._pending = (stamp, msg)
                 self._pending_since = time.monotonic()
                 return
             theta_c = 0.0
         self._pending = None
         self._answer(msg, stamp, theta_c)
+
+    def _command_source(self) -> bool:
+        """Whether a pitch-rate command publisher exists: matched to our subscription (cheap,
+        every sample), or, before the match, discovered in the graph."""
+        return (self._command_sub.get_publisher_count() > 0
+                or self.count_publishers(COMMAND_TOPIC) > 0)
 
     def _on_command_watchdog(self) -> None:
         if self._pending is None:
