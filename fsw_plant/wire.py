@@ -76,17 +76,6 @@ def _header_tail(frame_id: str) -> bytes:
     return _string(frame_id, 8)
 
 
-def _doubles(values: Sequence[float], offset: int, counted: bool) -> bytes:
-    """Doubles at body ``offset``: a counted sequence, or a fixed array (``counted=False``)."""
-    out = b""
-    if counted:
-        out = b"\x00" * _pad(offset, 4) + _UINT32.pack(len(values))
-        offset += len(out)
-    if values:
-        out += b"\x00" * _pad(offset, 8) + struct.pack(f"<{len(values)}d", *values)
-    return out
-
-
 class JointStateWriter:
     """Encodes JointState samples with fixed ``names`` and ``frame_id``: ``encode`` packs a
     stamp and one position per name (SI, the topic's units) into CDR bytes."""

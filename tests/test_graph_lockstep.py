@@ -37,7 +37,8 @@ def _gust_config(gains, executor: str) -> GraphConfig:
 
 
 @pytest.mark.parametrize("executor", ["events", "single"])
-def test_gust_pulse_matches_offline_sampled_loop(ros_context, flexible_gains, executor):
+def test_gust_pulse_matches_offline_sampled_loop(ros_context, flexible_gains, executor,
+                                                capfd):
     rec, nodes = run_lockstep(_gust_config(flexible_gains, executor),
                               ("plant", "sas", "injector"), context=ros_context)
     n = round(DURATION / DT)
@@ -46,6 +47,9 @@ def test_gust_pulse_matches_offline_sampled_loop(ros_context, flexible_gains, ex
     ref = sampled_loop(1000.0, True, flexible_gains, DT, n, gust_ft_s=gust)
     assert len(rec.t) == n + 1
     np.testing.assert_allclose(rec.t, ref.t, rtol=0.0, atol=1e-12)
+    with capfd.disabled():
+        print(f"\none process ({executor}): graph vs offline sampled loop, max relative error "
+              f"x {_relative(rec.x, ref.x):.1e}, u {_relative(rec.u[:n], ref.u):.1e}")
     assert _relative(rec.x, ref.x) < 1e-9
     assert _relative(rec.u[:n], ref.u) < 1e-9
     assert nodes["plant"].timeouts == 0
@@ -67,12 +71,16 @@ def test_gust_node_pulse_matches_offline_sampled_loop(ros_context, flexible_gain
     assert nodes["plant"].timeouts == 0
 
 
-def test_initial_condition_converges_to_continuous(ros_context, flexible_gains):
+def test_initial_condition_converges_to_continuous(ros_context, flexible_gains, capfd):
     x0 = [0.0, GUST_FT_S / 1000.0, 0.0, 0.0, 0.0, 0.0]
     config = GraphConfig(flexible=True, dt=DT, duration=DURATION, initial_state=x0,
                          gains=flexible_gains)
     rec, _ = run_lockstep(config, context=ros_context)
     ref = continuous_initial(1000.0, True, flexible_gains, rec.t, np.array(x0))
+    errors = {name: _relative(rec.x[:, i], ref.x[:, i]) for i, name in enumerate(rec.states)}
+    with capfd.disabled():
+        print("\ngraph at dt = 1 ms vs continuous time, max relative error per state: "
+              + ", ".join(f"{name} {e:.2%}" for name, e in errors.items()))
     for i, name in enumerate(rec.states):
         assert _relative(rec.x[:, i], ref.x[:, i]) < 0.01, name
 

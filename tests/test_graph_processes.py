@@ -49,7 +49,7 @@ def _spin_until(executor, done, timeout: float) -> None:
     assert done(), "timed out"
 
 
-def test_per_process_graph_matches_offline(ros_context, children):
+def test_per_process_graph_matches_offline(ros_context, children, capfd):
     probe = Probe(ros_context)
     executor = make_executor("single", ros_context)
     executor.add_node(probe)
@@ -75,7 +75,11 @@ def test_per_process_graph_matches_offline(ros_context, children):
     gust[0] = 8.73
     gains = design_gain_set(1000.0, flexible=True)
     ref = sampled_loop(1000.0, True, gains, 0.001, n, gust_ft_s=gust)
-    assert np.max(np.abs(x - ref.x[k])) / np.max(np.abs(ref.x)) < 1e-9
+    error = np.max(np.abs(x - ref.x[k])) / np.max(np.abs(ref.x))
+    with capfd.disabled():
+        print(f"\none process per node: graph vs offline sampled loop, max relative error "
+              f"x {error:.1e}")
+    assert error < 1e-9
     for proc in children[:2]:
         proc.send_signal(signal.SIGTERM)
         assert proc.wait(timeout=10) == 0

@@ -40,7 +40,7 @@ def batch_means_rms(u: np.ndarray, batches: int) -> tuple[float, float]:
     return rms, float(np.std(mean_squares, ddof=1) / np.sqrt(batches) / (2.0 * rms))
 
 
-def test_surface_rms_matches_the_sampled_data_lyapunov_prediction(ros_context):
+def test_surface_rms_matches_the_sampled_data_lyapunov_prediction(ros_context, capfd):
     tau_n = load_parameters().stick_time_constant
     gains = design_gain_set(1000.0, flexible=True, gamma=1.0, tau_n=tau_n)
     assert gains.surfaces == ("flaperon", "canard")
@@ -56,8 +56,9 @@ def test_surface_rms_matches_the_sampled_data_lyapunov_prediction(ros_context):
     for j, surface in enumerate(gains.surfaces):
         rms, error = batch_means_rms(rec.u[stationary, j], BATCHES)
         predicted = sampled[surface]
-        print(f"{surface}: measured {np.degrees(rms):.4f} +- {np.degrees(error):.4f} deg, "
-              f"sampled-data {np.degrees(predicted):.4f} deg, continuous "
-              f"{np.degrees(continuous[surface]):.4f} deg")
+        with capfd.disabled():
+            print(f"\n{surface}: measured {np.degrees(rms):.4f} +- {np.degrees(error):.4f} deg, "
+                  f"sampled-data {np.degrees(predicted):.4f} deg, continuous "
+                  f"{np.degrees(continuous[surface]):.4f} deg")
         assert error < 0.04 * predicted  # the run is long enough to test anything
         assert abs(rms - predicted) < 3.0 * error, surface

@@ -24,6 +24,7 @@ from node_graph import DT_NS, PacedGraph, spin_until, stamp
 from sensor_msgs.msg import JointState
 
 from fsw_gust.sample_checks import NS_PER_S
+from fsw_plant.wire import JointStateWriter, VectorWriter
 
 TOPICS = ("/fsw/surfaces", "/fsw/gust", "/fsw/measurements", "/fsw/pitch_rate_command")
 MEASUREMENTS = ["u0", "n_z", "theta", "q", "Z_T", "Z_T_dot"]
@@ -184,9 +185,18 @@ def test_each_kind_is_counted_with_its_reason(graph):
     command = TwistStamped()
     command.header.frame_id = "base_link"
     cases.append(("/fsw/pitch_rate_command", command, "malformed", "is not base_link_frd"))
+    # Bytes that are no message of the topic's type (a raw publisher's garbage): cut short.
+    for topic, good in (
+            ("/fsw/surfaces", JointStateWriter(("canard",)).encode(0, 0, [0.0])),
+            ("/fsw/gust", VectorWriter(3, "base_link").encode(0, 0, [0.0] * 3)),
+            ("/fsw/measurements", JointStateWriter(MEASUREMENTS).encode(0, 0, [0.0] * 6)),
+            ("/fsw/pitch_rate_command", VectorWriter(6, "base_link_frd").encode(0, 0, [0.0] * 6))):
+        for cut, reason in ((2, "not a "), (30, "byte"), (len(good) - 3, "byte")):
+            cases.append((topic, good[:cut], "malformed", reason))
     for topic, msg, kind, reason in cases:
         t_ns = {"past": (k - 1) * DT_NS}.get(kind, k * DT_NS)
-        stamp(msg, 100 * NS_PER_S if msg is far else t_ns)
+        if not isinstance(msg, bytes):
+            stamp(msg, 100 * NS_PER_S if msg is far else t_ns)
         before = _rejected(graph)
         graph.publishers[topic].publish(msg)
         assert spin_until(graph.executor, lambda b=before: _rejected(graph) == b + 1, 5.0), topic
