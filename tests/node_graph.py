@@ -5,8 +5,6 @@ steps. Shared by the fault tests of the plant and the SAS."""
 from __future__ import annotations
 
 import math
-import time
-from collections.abc import Callable
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -15,6 +13,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from ros_helpers import spin_until
 from sensor_msgs.msg import JointState
 
 from fsw_plant.plant_node import PlantNode
@@ -48,13 +47,6 @@ def stamp(msg, t_ns: int) -> None:
 
 def stamp_of(msg) -> int:
     return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-
-
-def spin_until(executor, predicate: Callable[[], bool], timeout: float) -> bool:
-    deadline = time.monotonic() + timeout
-    while not predicate() and time.monotonic() < deadline:
-        executor.spin_once(timeout_sec=0.005)
-    return predicate()
 
 
 class PacedGraph:
@@ -105,8 +97,8 @@ class PacedGraph:
 
     def start(self, timeout: float = 10.0) -> None:
         """Wait for step 0 (the plant discovered everyone) and a little for matching."""
-        assert spin_until(self.executor, lambda: 0 in self.states, timeout), "no step 0"
-        spin_until(self.executor, lambda: False, 0.1)
+        assert spin_until(self.executor, lambda: 0 in self.states, timeout, 0.005), "no step 0"
+        spin_until(self.executor, lambda: False, 0.1, 0.005)
 
     def answer(self, k: int) -> None:
         """Publish the good gust and command of step k."""
@@ -124,7 +116,8 @@ class PacedGraph:
     def step(self, k: int, timeout: float = 5.0) -> None:
         """Answer step k and wait for state k + 1."""
         self.answer(k)
-        assert spin_until(self.executor, lambda: (k + 1) * DT_NS in self.states, timeout), (
+        assert spin_until(self.executor, lambda: (k + 1) * DT_NS in self.states, timeout,
+                          0.005), (
             f"no state for step {k + 1}")
 
     def reference(self, n: int):

@@ -18,11 +18,15 @@ NAMES = ["u0", "alpha", "theta", "q"]
 DT = 0.01
 
 
-def spin_until(executor, predicate: Callable[[], bool], timeout: float) -> bool:
-    """Spin ``executor`` until ``predicate()`` holds or ``timeout`` s pass; returns it."""
+def spin_until(executor, predicate: Callable[[], bool], timeout: float,
+               poll: float = 0.01) -> bool:
+    """Spin ``executor`` until ``predicate()`` holds or ``timeout`` s pass; returns it.
+
+    ``poll`` (s) bounds each idle wait, so it is also how long ``lambda: False`` spins at least.
+    """
     deadline = time.monotonic() + timeout
     while not predicate() and time.monotonic() < deadline:
-        executor.spin_once(timeout_sec=0.01)
+        executor.spin_once(timeout_sec=poll)
     return predicate()
 
 

@@ -14,6 +14,7 @@ import pytest
 pytest.importorskip("rclpy")
 
 from rclpy.node import Node
+from ros_helpers import spin_until
 
 from fsw_bringup_scripts.graph import Probe
 from fsw_plant.ros_runtime import make_executor
@@ -42,13 +43,6 @@ def children():
         print(f"--- {' '.join(proc.args[3:5])} (exit {proc.returncode}):\n{out[-4000:]}")
 
 
-def _spin_until(executor, done, timeout: float) -> None:
-    deadline = time.monotonic() + timeout
-    while not done() and time.monotonic() < deadline:
-        executor.spin_once(timeout_sec=0.05)
-    assert done(), "timed out"
-
-
 def test_per_process_graph_matches_offline(ros_context, children, capfd):
     probe = Probe(ros_context)
     executor = make_executor("single", ros_context)
@@ -56,14 +50,16 @@ def test_per_process_graph_matches_offline(ros_context, children, capfd):
     try:
         children.append(_start("sas"))
         children.append(_start("injector"))
-        _spin_until(executor, lambda: probe.count_publishers("/fsw/surfaces") > 0
-                    and probe.count_publishers("/fsw/gust") > 0, 30.0)
+        assert spin_until(executor, lambda: probe.count_publishers("/fsw/surfaces") > 0
+                          and probe.count_publishers("/fsw/gust") > 0, 30.0, 0.05), "timed out"
         # The plant waits for both /fsw/state subscribers (injector and this probe) before
         # step 0, so the probe misses nothing even when discovery is slow on a busy machine.
         children.append(_start("plant", "--state-subscribers", "2"))
         n = round(DURATION / 0.001)
-        _spin_until(executor, lambda: n * 1_000_000 in probe.states, 60.0)
-        _spin_until(executor, lambda: children[-1].poll() is not None, 10.0)
+        assert spin_until(executor, lambda: n * 1_000_000 in probe.states, 60.0, 0.05), (
+            "timed out")
+        assert spin_until(executor, lambda: children[-1].poll() is not None, 10.0, 0.05), (
+            "timed out")
         assert children[-1].returncode == 0
     finally:
         executor.shutdown(timeout_sec=2.0)

@@ -4,10 +4,10 @@ offline loop with the new gains; bad requests fail with a reason."""
 from __future__ import annotations
 
 import threading
-import time
 
 import numpy as np
 import pytest
+import ros_helpers
 
 pytest.importorskip("rclpy")
 
@@ -26,18 +26,11 @@ from fsw_sas.scheduler_node import GainSchedulerNode
 GRID = [800.0, 1000.0, 1200.0, 1400.0, 1600.0]
 
 
-def _spin_until(executor, done, timeout: float) -> None:
-    deadline = time.monotonic() + timeout
-    while not done() and time.monotonic() < deadline:
-        executor.spin_once(timeout_sec=0.05)
-    assert done(), "timed out"
-
-
 def _reload(executor, client_node: Node) -> Trigger.Response:
     client = client_node.create_client(Trigger, "/fsw_gain_scheduler/reload")
-    _spin_until(executor, client.service_is_ready, 5.0)
+    assert ros_helpers.spin_until(executor, client.service_is_ready, 5.0, 0.05), "timed out"
     future = client.call_async(Trigger.Request())
-    _spin_until(executor, future.done, 10.0)
+    assert ros_helpers.spin_until(executor, future.done, 10.0, 0.05), "timed out"
     client_node.destroy_client(client)
     return future.result()
 
@@ -78,14 +71,17 @@ def test_reload_then_loop_matches_offline(ros_context, local):
         x0 = [0.0, 8.73 / 1400.0, 0.0, 0.0, 0.0, 0.0]
         probe = Probe(ros_context)
         executor.add_node(probe)
-        _spin_until(executor, lambda: probe.count_publishers("/fsw/surfaces") > 0, 5.0)
+        assert ros_helpers.spin_until(
+            executor, lambda: probe.count_publishers("/fsw/surfaces") > 0, 5.0, 0.05), "timed out"
         plant = PlantNode(ros_context, parameter_overrides=[
             Parameter("velocity_ft_s", value=1400.0), Parameter("duration", value=0.5),
             Parameter("initial_state", value=x0)])
         nodes += [plant, probe]
         executor.add_node(plant)
-        _spin_until(executor, lambda: plant.finished, 30.0)
-        _spin_until(executor, lambda: len(probe.states) > 500 and len(probe.surfaces) >= 500, 2.0)
+        assert ros_helpers.spin_until(executor, lambda: plant.finished, 30.0, 0.05), "timed out"
+        assert ros_helpers.spin_until(
+            executor, lambda: len(probe.states) > 500 and len(probe.surfaces) >= 500, 2.0,
+            0.05), "timed out"
     finally:
         stop.set()
         if worker is not None:

@@ -15,6 +15,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from ros_helpers import spin_until
 from sensor_msgs.msg import JointState
 
 from fsw_gust.gust_node import GustNode
@@ -22,14 +23,6 @@ from fsw_gust.signals import SignalConfig, SignalSource
 
 QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 DT = 0.01
-
-
-def spin_until(executor, predicate, timeout: float) -> bool:
-    """Spin until ``predicate()`` holds or ``timeout`` s pass; returns ``predicate()``."""
-    deadline = time.monotonic() + timeout
-    while not predicate() and time.monotonic() < deadline:
-        executor.spin_once(timeout_sec=0.02)
-    return predicate()
 
 
 @pytest.fixture
@@ -173,9 +166,9 @@ def test_realtime_mode_publishes_from_clock_time(ros_context):
             clock = Clock()
             clock.clock.sec, clock.clock.nanosec = divmod(sim_ns, 1_000_000_000)
             clock_pub.publish(clock)
-            spin_until(executor, lambda: False, 0.005)
+            spin_until(executor, lambda: False, 0.005, 0.02)
             sim_ns += 10_000_000
-        spin_until(executor, lambda: False, 0.1)
+        spin_until(executor, lambda: False, 0.1, 0.02)
         assert len(gusts) > 10
         for g in gusts:
             t = g.header.stamp.sec + g.header.stamp.nanosec * 1e-9

@@ -20,7 +20,8 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import TwistStamped, Vector3Stamped
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from node_graph import DT_NS, PacedGraph, spin_until, stamp
+from node_graph import DT_NS, PacedGraph, stamp
+from ros_helpers import spin_until
 from sensor_msgs.msg import JointState
 
 from fsw_gust.sample_checks import NS_PER_S

@@ -10,8 +10,9 @@ import pytest
 
 pytest.importorskip("rclpy")
 
-from node_graph import DT, DT_NS, PacedGraph, spin_until
+from node_graph import DT, DT_NS, PacedGraph
 from rclpy.parameter import Parameter
+from ros_helpers import spin_until
 from std_srvs.srv import Trigger
 
 from fsw_sas.scheduler_node import GainSchedulerNode

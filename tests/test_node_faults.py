@@ -18,7 +18,7 @@ from node_graph import DT_NS, PacedGraph
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from ros_helpers import child_processes
+from ros_helpers import child_processes, spin_until
 from std_srvs.srv import Trigger
 
 from fsw_plant.plant_node import PlantNode
@@ -32,13 +32,6 @@ def _argv(module: str, *params: str) -> list[str]:
     for p in params:
         argv += ["-p", p]
     return argv
-
-
-def _spin_until(executor, predicate, timeout: float) -> bool:
-    deadline = time.monotonic() + timeout
-    while not predicate() and time.monotonic() < deadline:
-        executor.spin_once(timeout_sec=0.005)
-    return predicate()
 
 
 class Local:
@@ -56,7 +49,7 @@ class Local:
             self.executor.add_node(node)
 
     def until(self, predicate, timeout: float) -> bool:
-        return _spin_until(self.executor, predicate, timeout)
+        return spin_until(self.executor, predicate, timeout, 0.005)
 
     def errors(self, node: str) -> list[DiagnosticStatus]:
         return [s for _, s in self.statuses
@@ -218,7 +211,7 @@ def test_actuator_limits_enforced_and_reported(ros_context):
                        and ("limits active" in s.message or "saturation" in s.message)
                        for s in graph.diagnostics)
 
-        assert _spin_until(graph.executor, lambda: warned("fsw_plant") and warned("fsw_sas"),
+        assert spin_until(graph.executor, lambda: warned("fsw_plant") and warned("fsw_sas"),
                            2.5)
     finally:
         graph.close()

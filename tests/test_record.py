@@ -12,7 +12,6 @@ import signal
 import sqlite3
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -26,7 +25,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
-from ros_helpers import stop_and_time
+from ros_helpers import spin_until, stop_and_time
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 from rosgraph_msgs.msg import Clock
@@ -49,14 +48,6 @@ EXPECTED_TYPES = {
     "/diagnostics": "diagnostic_msgs/msg/DiagnosticArray",
     "/parameter_events": "rcl_interfaces/msg/ParameterEvent",
 }
-
-
-def spin_until(executor, predicate, timeout: float) -> bool:
-    """Spin until ``predicate()`` holds or ``timeout`` s pass; returns ``predicate()``."""
-    deadline = time.monotonic() + timeout
-    while not predicate() and time.monotonic() < deadline:
-        executor.spin_once(timeout_sec=0.02)
-    return predicate()
 
 
 class FakePlant:
@@ -109,7 +100,7 @@ def record_bag(ros_context, path: Path, storage: str) -> dict[str, int]:
                     for p in (plant.clock, plant.state, plant.gust, plant.diagnostics)),
             10.0,
         ), f"recorder saw {sorted(recorder.connections)}"
-        spin_until(executor, lambda: False, 0.3)  # let matching settle both ways
+        spin_until(executor, lambda: False, 0.3, 0.02)  # let matching settle both ways
         for k in range(N):
             plant.publish(k)
             executor.spin_once(timeout_sec=0.005)
@@ -275,11 +266,11 @@ def test_fsw_record_cli_stops_cleanly_on_signal(ros_context, tmp_path, signum):
     try:
         assert spin_until(executor, lambda: plant.state.get_subscription_count() > 0
                           and plant.gust.get_subscription_count() > 0, 20.0), "no recorder"
-        spin_until(executor, lambda: False, 0.5)
+        spin_until(executor, lambda: False, 0.5, 0.02)
         for k in range(N):
             plant.publish(k)
-            spin_until(executor, lambda: False, 0.01)
-        spin_until(executor, lambda: False, 0.5)
+            spin_until(executor, lambda: False, 0.01, 0.02)
+        spin_until(executor, lambda: False, 0.5, 0.02)
         rc, elapsed = stop_and_time(proc, signum)
         out, err = proc.communicate(timeout=10)
         assert rc == 0, err
