@@ -19,6 +19,7 @@ import rclpy
 from rclpy.context import Context
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 
 from fsw_bringup_scripts.injector import Injection, InjectorNode
@@ -29,6 +30,10 @@ from fsw_sas.gain_sets import GainSet
 from fsw_sas.sas_node import SasNode
 
 NODES = ("plant", "sas", "injector", "gust", "scheduler")
+#: The probe's subscriptions: DATA_QOS with a deep history, so a probe whose executor falls
+#: behind the loop for a while (another process, a busy machine) still takes every sample.
+OBSERVER_QOS = QoSProfile(depth=1000, reliability=DATA_QOS.reliability,
+                          history=DATA_QOS.history, durability=DATA_QOS.durability)
 
 
 @dataclass
@@ -117,8 +122,8 @@ class Probe(Node):
         self.surfaces: dict[int, np.ndarray] = {}
         self.state_names: tuple[str, ...] = ()
         self.surface_names: tuple[str, ...] = ()
-        self.create_subscription(JointState, "/fsw/state", self._on_state, DATA_QOS)
-        self.create_subscription(JointState, "/fsw/surfaces", self._on_surfaces, DATA_QOS)
+        self.create_subscription(JointState, "/fsw/state", self._on_state, OBSERVER_QOS)
+        self.create_subscription(JointState, "/fsw/surfaces", self._on_surfaces, OBSERVER_QOS)
 
     def _on_state(self, msg: JointState) -> None:
         self.state_names = tuple(msg.name)

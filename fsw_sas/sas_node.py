@@ -494,6 +494,7 @@ class SasNode(Node):
             "refused_blends": self.refused_blends, "saturated_commands": self.saturated,
             "limits_enabled": self.limits_enabled, "command_lost": self.command_lost,
             "command_losses": self.command_losses,
+            "command_publishers": self._command_sub.get_publisher_count(),
             "rejected_gain_sets": self.rejections, "last_rejection": self.last_rejection,
             **self.samples.values()})]))
 

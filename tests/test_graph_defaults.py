@@ -59,9 +59,16 @@ def test_default_executables_fly_the_closed_loop(ros_context):
             states[t] = values
         order.append(t)
 
+    sas_diagnostics: list[dict[str, str]] = []
+    last_status: dict[str, str] = {}
+
     def on_diagnostics(msg: DiagnosticArray) -> None:
         plant_diagnostics.extend({kv.key: kv.value for kv in s.values}
                                  for s in msg.status if s.hardware_id == "fsw_plant")
+        sas_diagnostics.extend({kv.key: kv.value for kv in s.values}
+                               for s in msg.status if s.hardware_id == "fsw_sas")
+        last_status.update({s.hardware_id: f"{s.message} {[(kv.key, kv.value) for kv in s.values]}"
+                            for s in msg.status})
 
     probe.create_subscription(JointState, "/fsw/state", on_state, QOS)
     probe.create_subscription(
@@ -80,7 +87,11 @@ def test_default_executables_fly_the_closed_loop(ros_context):
                         and probe.count_subscribers("/fsw/measurements") >= 1
                         and probe.count_publishers("/fsw/surfaces") >= 1
                         and probe.count_publishers("/fsw/gust") >= 1
-                        and probe.count_publishers("/fsw/pitch_rate_command") >= 1)
+                        and probe.count_publishers("/fsw/pitch_rate_command") >= 1
+                        # The SAS itself is matched to the gust node's commands: discovery is
+                        # per pair of processes, so the probe seeing both says nothing of it.
+                        and bool(sas_diagnostics)
+                        and int(sas_diagnostics[-1]["command_publishers"]) >= 1)
 
             assert spin_until(executor, peers_up, 30.0)
             spin_until(executor, lambda: False, 0.5)
@@ -119,7 +130,8 @@ def test_default_executables_fly_the_closed_loop(ros_context):
     k = np.array(order) // DT_NS
     x = np.array([states[t] for t in order])
     q = x[:, 3]
-    assert np.std(q) > 1e-3 and len(np.unique(q)) > len(q) // 2, "the state does not move"
+    assert np.std(q) > 1e-3 and len(np.unique(q)) > len(q) // 2, (
+        f"the state does not move; last diagnostics: {last_status}")
     # The design point under the gust node's default stick sequence (its seed 0 + 1).
     n = int(k[-1])
     ref = sampled_loop(1000.0, True, design_gain_set(1000.0), 0.001, n,
