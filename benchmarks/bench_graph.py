@@ -7,8 +7,8 @@ Ceiling (DESIGN.md): a bare 3-hop JointState chain plant -> injector -> controll
 (one message per hop, no model, a new message object per hop), same executor, in one process
 and in three processes. Beside it, for reference, the same chain relaying serialized messages
 (raw subscriptions, bytes published as received): what the transport alone costs, the floor
-under the graph's own serialized samples (fsw_plant.wire). Each lockstep figure is the median
-of ``--repeats`` runs, ceiling and graph interleaved. Graph: fsw_plant +
+under the graph's own serialized samples (fsw_plant.contract.wire). Each lockstep figure is
+the median of ``--repeats`` runs, ceiling and graph interleaved. Graph: fsw_plant +
 fsw_gust_injector + fsw_sas (flexible plant, six measurements, lockstep), in one process and
 one process per node. Steps/s are counted by the plant from its first published step to the
 last (start-up excluded). Realtime: plant + SAS in one process at 500 Hz; the plant measures
@@ -40,7 +40,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 from fsw_bringup_scripts.graph import GraphConfig, make_factories
 from fsw_bringup_scripts.injector import calm
-from fsw_plant.ros_runtime import DATA_QOS, StopFlag, make_executor, spin_until
+from fsw_plant.contract.runtime import DATA_QOS, StopFlag, make_executor, spin_until
 from fsw_sas.gain_sets import design_gain_set
 
 HOPS = ("/bench/state", "/bench/command", "/bench/surfaces")

@@ -37,11 +37,11 @@ import numpy as np
 
 from fsw_bringup_scripts.graph import GraphConfig
 from fsw_bringup_scripts.graph_bag import read_samples, run_recorded
-from fsw_plant.ros_units import gust_to_si
+from fsw_plant.contract.units import gust_to_si
+from fsw_plant.paper import SHARP_GUST_FT_S
 from fsw_sas.gain_sets import GainSet, design_gain_set
 from fsw_sas.offline import Reference, continuous_impulse, continuous_initial, sampled_loop
 
-GUST_FT_S = 8.73
 GUSTS = ("step", "initial", "pulse")
 #: Start of the second window of the comparison with continuous time, s: the step gust's
 #: feedthrough into n_z reaches the SAS one sample late (y_k = C x_k + D v_{k-1}), an O(dt)
@@ -73,23 +73,23 @@ def gust_sequence(gust: str, n: int) -> np.ndarray:
     """Vertical gust per step k = 0..n-1, ft/s, positive up, for the ``--gust`` choice."""
     w = np.zeros(n)
     if gust == "step":
-        w[:] = GUST_FT_S
+        w[:] = SHARP_GUST_FT_S
     elif gust == "pulse":
-        w[0] = GUST_FT_S
+        w[0] = SHARP_GUST_FT_S
     return w
 
 
 def describe_gust(gust: str, velocity_ft_s: float, pulse_width: float) -> str:
     """One line saying how the sharp gust is modelled in this run."""
-    a0 = np.degrees(GUST_FT_S / velocity_ft_s)
+    a0 = np.degrees(SHARP_GUST_FT_S / velocity_ft_s)
     return {
-        "step": f"sharp-edged gust: a step of {GUST_FT_S} ft/s through /fsw/gust from t = 0 "
+        "step": f"sharp-edged gust: a step of {SHARP_GUST_FT_S} ft/s through /fsw/gust from t = 0 "
                 f"(fsw_gust sharp, pulse width {pulse_width:g} s covering the run); alpha "
                 f"relative to the air = alpha + w/U, {a0:.3f} deg at t = 0",
         "initial": f"sharp-edged gust as its initial-condition equivalent: alpha(0) = "
-                   f"{GUST_FT_S}/U = {a0:.3f} deg, no gust input",
-        "pulse": f"one-sample pulse of {GUST_FT_S} ft/s through /fsw/gust (an impulse of "
-                 f"{GUST_FT_S} dt ft)",
+                   f"{SHARP_GUST_FT_S}/U = {a0:.3f} deg, no gust input",
+        "pulse": f"one-sample pulse of {SHARP_GUST_FT_S} ft/s through /fsw/gust (an impulse of "
+                 f"{SHARP_GUST_FT_S} dt ft)",
     }[gust]
 
 
@@ -103,12 +103,12 @@ def summary(rec: Samples, velocity_ft_s: float, gains: GainSet,
     x0 = rec.x[0] if gust == "initial" else None
     offline = sampled_loop(velocity_ft_s, True, gains, dt, n, x0=x0, gust_ft_s=w)
     i = {name: rec.states.index(name) for name in ("alpha", "q", "Z_T")}
-    alpha_air = rec.x[:, i["alpha"]] + (GUST_FT_S / velocity_ft_s if gust == "step" else 0.0)
+    alpha_air = rec.x[:, i["alpha"]] + (SHARP_GUST_FT_S / velocity_ft_s if gust == "step" else 0.0)
     if gust == "pulse":
-        cont = continuous_impulse(velocity_ft_s, True, gains, rec.t, GUST_FT_S * dt)
+        cont = continuous_impulse(velocity_ft_s, True, gains, rec.t, SHARP_GUST_FT_S * dt)
     else:
         x_eq = np.zeros(len(rec.states))
-        x_eq[i["alpha"]] = GUST_FT_S / velocity_ft_s
+        x_eq[i["alpha"]] = SHARP_GUST_FT_S / velocity_ft_s
         cont = continuous_initial(velocity_ft_s, True, gains, rec.t, x_eq)
     values = {
         "peak |q| (deg/s)": float(np.degrees(np.max(np.abs(rec.x[:, i["q"]])))),
@@ -164,9 +164,9 @@ def fly(velocity_ft_s: float, gains: GainSet, gust: str, duration: float, dt: fl
     recorder's message counts by topic."""
     x0 = [0.0] * 6
     if gust == "initial":
-        x0[1] = GUST_FT_S / velocity_ft_s
+        x0[1] = SHARP_GUST_FT_S / velocity_ft_s
     width = duration + dt if gust == "step" else dt
-    gust_node = {"gust_type": "sharp", "gust_amplitude": gust_to_si(GUST_FT_S),
+    gust_node = {"gust_type": "sharp", "gust_amplitude": gust_to_si(SHARP_GUST_FT_S),
                  "pulse_width": width, "dt": dt, "stick_noise": False}
     config = GraphConfig(velocity_ft_s=velocity_ft_s, flexible=True, dt=dt, duration=duration,
                          initial_state=x0 if gust == "initial" else [], gains=gains,
@@ -220,7 +220,7 @@ def main(argv: list[str] | None = None) -> int:
     for key, value in values.items():
         print(f"  {key:52s} {value:.6g}")
     plot(rec, cont, str(png), 1000.0,
-         GUST_FT_S / 1000.0 if args.gust == "step" else 0.0)
+         SHARP_GUST_FT_S / 1000.0 if args.gust == "step" else 0.0)
     print(f"figure: {png}")
     return 0
 

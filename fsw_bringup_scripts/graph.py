@@ -4,7 +4,7 @@ The gust and stick samples come either from the stand-in injector (a Python func
 sample) or from fsw_gust's gust node (``gust``, configured by its own parameters).
 
 ``GraphConfig`` says what to start; ``make_factories`` turns it into node factories for
-fsw_plant.ros_runtime.run or for a caller-driven executor; ``run_lockstep`` spins a graph in
+fsw_plant.contract.runtime.run or for a caller-driven executor; ``run_lockstep`` spins a graph in
 this process until the plant's ``duration`` is reached and returns what the probe recorded.
 """
 
@@ -23,9 +23,9 @@ from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 
 from fsw_bringup_scripts.injector import Injection, InjectorNode
+from fsw_plant.contract.runtime import DATA_QOS, StopFlag, make_executor, spin_until
+from fsw_plant.contract.units import from_si, stamp_ns
 from fsw_plant.plant_node import PlantNode
-from fsw_plant.ros_runtime import DATA_QOS, StopFlag, make_executor, spin_until
-from fsw_plant.ros_units import from_si, stamp_ns
 from fsw_sas.gain_sets import GainSet
 from fsw_sas.sas_node import SasNode
 

@@ -8,7 +8,7 @@ every other subscriber). The executor serves the recorder's callbacks in turn wi
 graph's, so the lockstep waits for nothing and the recorder cannot fall behind.
 
 ``read_samples`` reads the sample topics of a bag with rosbags' AnyReader, by header stamp, in
-the paper's units (conversions of fsw_plant.ros_units).
+the paper's units (conversions of fsw_plant.contract.units).
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from rosbags.typesys import Stores, get_typestore
 
 from fsw_bringup_scripts.graph import GraphConfig, Recording, run_lockstep
 from fsw_bringup_scripts.record import GRAPH_TOPICS, BagRecorder, open_writer
-from fsw_plant.ros_units import from_si, gust_from_si, stamp_ns
+from fsw_plant.contract.units import from_si, gust_from_si, stamp_ns
 
 
 @dataclass(frozen=True)

@@ -17,9 +17,9 @@ from rclpy.context import Context
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from fsw_plant.ros_runtime import DATA_QOS
-from fsw_plant.ros_units import gust_to_si, stamp_ns
-from fsw_plant.wire import VectorWriter, decode_stamp
+from fsw_plant.contract.runtime import DATA_QOS
+from fsw_plant.contract.units import gust_to_si, stamp_ns
+from fsw_plant.contract.wire import VectorWriter, decode_stamp
 
 #: (sample index k, sim time t_k s) -> (vertical gust ft/s positive up, theta_c rad/s).
 Injection = Callable[[int, float], tuple[float, float]]

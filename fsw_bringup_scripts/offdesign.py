@@ -27,10 +27,11 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_srvs.srv import Trigger
 
-from fsw_bringup_scripts.demo import GUST_FT_S, summary
+from fsw_bringup_scripts.demo import summary
 from fsw_bringup_scripts.graph import GraphConfig, Probe
+from fsw_plant.contract.runtime import make_executor
+from fsw_plant.paper import SHARP_GUST_FT_S
 from fsw_plant.plant_node import PlantNode
-from fsw_plant.ros_runtime import make_executor
 from fsw_sas.gain_sets import GainSet, design_gain_set
 from fsw_sas.sas_node import GAIN_PARAMETERS, SasNode
 from fsw_sas.scheduler_node import GainSchedulerNode
@@ -63,7 +64,8 @@ def fly_with_reload(velocity_ft_s: float, duration: float, reload: bool, executo
     try:
         config = GraphConfig(velocity_ft_s=velocity_ft_s, duration=duration,
                              gains=design_gain_set(1000.0, flexible=flexible_design),
-                             initial_state=[0.0, GUST_FT_S / velocity_ft_s, 0.0, 0.0, 0.0, 0.0])
+                             initial_state=[0.0, SHARP_GUST_FT_S / velocity_ft_s,
+                                            0.0, 0.0, 0.0, 0.0])
         sas = SasNode(context, parameter_overrides=config.sas_parameters())
         scheduler = GainSchedulerNode(context, local_nodes={"fsw_sas": sas}, parameter_overrides=[
             Parameter("flexible_design", value=flexible_design),

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fsw_bringup_scripts.fit import split_eigenvalues
 from fsw_plant import linearize, load_parameters, paper
-from fsw_plant.fit import split_eigenvalues
 from fsw_plant.parameters import default_parameter_path
 from fsw_sas.implementation import output_feedback_law, output_feedback_loop, state_feedback_loop
 from fsw_sas.rms import rms_activity

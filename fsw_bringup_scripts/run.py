@@ -19,8 +19,8 @@ import sys
 from fsw_bringup_scripts.graph import NODES, GraphConfig, make_factories
 from fsw_bringup_scripts.injector import pulse
 from fsw_bringup_scripts.record import GRAPH_TOPICS, BagRecorder, open_writer
-from fsw_plant.ros_runtime import EXECUTORS, run
-from fsw_plant.ros_units import gust_to_si
+from fsw_plant.contract.runtime import EXECUTORS, run
+from fsw_plant.contract.units import gust_to_si
 from fsw_sas.gain_sets import design_gain_set
 
 #: Wall time the recording process keeps spinning after the stop (last samples), s.

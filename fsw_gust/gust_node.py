@@ -14,7 +14,7 @@ message, both stamped with that state's ``header.stamp`` and computed for that t
 (``fsw_gust.signals``). The output depends only on the parameters and the stamp, so a run is
 deterministic and the plant can wait for the samples of step k before it integrates.
 
-Bad input (``fsw_gust.sample_checks``): a state with NaN or infinite values, arrays that do not
+Bad input (``fsw_plant.contract.checks``): a state with NaN or infinite values, arrays that do not
 match ``name``, a non-normalized or negative stamp, a stamp more than ``past_tolerance`` s
 before the last accepted one, or more than ``future_horizon`` s after it (the first sample may
 carry any stamp, so a gust node can join a running plant), is rejected: nothing is published,
@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import signal
 import sys
-from dataclasses import dataclass, replace
+from dataclasses import MISSING, dataclass, fields, replace
 from types import FrameType
 
 import rclpy
@@ -55,7 +55,9 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 
-from fsw_gust.sample_checks import (
+from fsw_gust.gusts import DRYDEN_HIGH_ALTITUDE_LENGTH_FT
+from fsw_gust.signals import COMMAND_TYPES, GUST_TYPES, SignalConfig, SignalSource, validate
+from fsw_plant.contract.checks import (
     KINDS,
     NS_PER_S,
     Rejection,
@@ -64,8 +66,10 @@ from fsw_gust.sample_checks import (
     format_ns,
     stamp_to_ns,
 )
-from fsw_gust.signals import COMMAND_TYPES, GUST_TYPES, SignalConfig, SignalSource, validate
-from fsw_plant.wire import JointStateReader, VectorWriter, WireError
+from fsw_plant.contract.units import M_PER_FT, gust_to_si
+from fsw_plant.contract.wire import JointStateReader, VectorWriter, WireError
+from fsw_plant.paper import DESIGN_VELOCITY, SHARP_GUST_FT_S, STICK_VARIANCE
+from fsw_plant.parameters import load_parameters
 
 NODE_NAME = "fsw_gust"
 GUST_TOPIC = "/fsw/gust"
@@ -146,6 +150,26 @@ NODE_DEFAULTS: dict[str, object] = {
 }
 
 
+def signal_defaults() -> dict[str, object]:
+    """Default of every ``SignalConfig`` field, SI: the dataclass's own, plus the paper's sharp
+    gust and design velocity, the MIL-HDBK-1797 Dryden scale length, the paper's stick
+    variance V and the fitted stick time constant (the stick the SAS is designed for)."""
+    defaults = {f.name: f.default for f in fields(SignalConfig) if f.default is not MISSING}
+    defaults.update(
+        gust_amplitude=gust_to_si(SHARP_GUST_FT_S),
+        velocity=DESIGN_VELOCITY * M_PER_FT,
+        dryden_length=DRYDEN_HIGH_ALTITUDE_LENGTH_FT * M_PER_FT,
+        stick_variance=STICK_VARIANCE,
+        stick_tau=load_parameters().stick_time_constant,
+    )
+    return defaults
+
+
+def default_config(**changes: object) -> SignalConfig:
+    """The node's default ``SignalConfig`` (``signal_defaults``) with ``changes``."""
+    return SignalConfig(**{**signal_defaults(), **changes})
+
+
 def _descriptor(name: str, spec: ParameterSpec, default: object) -> ParameterDescriptor:
     descriptor = ParameterDescriptor(
         name=name, description=spec.description, read_only=spec.read_only
@@ -166,8 +190,7 @@ class GustNode(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__(NODE_NAME, **kwargs)
-        defaults = {name: getattr(SignalConfig(), name) for name in SignalConfig.field_names()}
-        defaults.update(NODE_DEFAULTS)
+        defaults = {**signal_defaults(), **NODE_DEFAULTS}
         for name, spec in PARAMETERS.items():
             self.declare_parameter(name, defaults[name], _descriptor(name, spec, defaults[name]))
         config = self._current_config()

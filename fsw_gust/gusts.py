@@ -41,8 +41,6 @@ import numpy as np
 
 from fsw_gust.noise import LinearGaussianSequence
 
-#: The paper's sharp vertical gust amplitude, ft/s.
-SHARP_GUST_FT_S = 8.73
 #: Tolerance on pulse edges, s (the resolution of ROS time).
 EDGE_TOLERANCE_S = 1e-9
 #: Dryden vertical scale length at medium/high altitude (MIL-HDBK-1797), ft.
@@ -65,12 +63,11 @@ def rectangular_pulse(t, amplitude: float, start: float, width: float) -> np.nda
     return np.where(on, float(amplitude), 0.0)
 
 
-def sharp_gust(
-    t, amplitude: float = SHARP_GUST_FT_S, start: float = 0.0, width: float = 0.01
-) -> np.ndarray:
-    """The paper's sharp ("impulsive") gust as a short rectangular pulse (ft/s by default).
+def sharp_gust(t, amplitude: float, start: float = 0.0, width: float = 0.01) -> np.ndarray:
+    """The paper's sharp ("impulsive") gust as a short rectangular pulse of ``amplitude``
+    (any velocity unit; the paper's is 8.73 ft/s, ``fsw_plant.paper.SHARP_GUST_FT_S``).
 
-    Defaults: 8.73 ft/s for 0.01 s from t = 0, impulse area 0.0873 ft.
+    Defaults: from t = 0 for 0.01 s, impulse area ``amplitude * 0.01``.
     """
     return rectangular_pulse(t, amplitude, start, width)
 

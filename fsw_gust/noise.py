@@ -22,7 +22,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg
 
 
 def discretize_stochastic(
@@ -48,6 +47,8 @@ def discretize_stochastic(
     m[:n, :n] = -a
     m[:n, n:] = b @ b.T
     m[n:, n:] = a.T
+    import scipy.linalg  # on first use: the stick needs numpy only and imports in < 0.3 s
+
     e = scipy.linalg.expm(m * dt)
     phi = e[n:, n:].T
     qd = phi @ e[:n, n:]
@@ -58,6 +59,8 @@ def stationary_covariance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Stationary covariance P of ``dx/dt = A x + B n`` (A stable): A P + P A^T + B B^T = 0."""
     a = np.atleast_2d(np.asarray(a, dtype=float))
     b = np.asarray(b, dtype=float).reshape(a.shape[0], -1)
+    import scipy.linalg  # on first use (see discretize_stochastic)
+
     p = scipy.linalg.solve_continuous_lyapunov(a, -b @ b.T)
     return 0.5 * (p + p.T)
 

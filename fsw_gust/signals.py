@@ -17,17 +17,13 @@ import math
 from dataclasses import dataclass, fields
 
 from fsw_gust.gusts import dryden_vertical_sequence, one_minus_cosine, rectangular_pulse
-from fsw_gust.stick import STICK_TAU_N, doublet_command, step_command, stick_noise_sequence
+from fsw_gust.stick import doublet_command, step_command, stick_noise_sequence
 
 GUST_TYPES = ("none", "sharp", "one_minus_cosine", "dryden")
 COMMAND_TYPES = ("none", "step", "doublet")
-#: The paper's 8.73 ft/s gust, m/s.
-SHARP_GUST_M_S = 8.73 * 0.3048
-#: The paper's design velocity, 1000 ft/s, in m/s.
-DESIGN_VELOCITY_M_S = 1000.0 * 0.3048
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class SignalConfig:
     """Gust and pitch-rate-command configuration, SI units.
 
@@ -50,25 +46,26 @@ class SignalConfig:
         doublet_width: duration of each half of the doublet, s.
         dt: simulation sample interval, s; sample k belongs to time k dt.
 
-    Defaults: no gust, the pilot's stick noise on (seed 0, V = 0.061 (rad/s)^2, tau_n = the
-    fitted ``stick_time_constant`` of the model parameters, i.e. the stochastic input the SAS
-    is designed for, Table 6), dt = 1 ms as the plant's default:
-    a graph started with every node's defaults flies the design point under stick noise
-    instead of sitting at trim.
+    ``gust_amplitude``, ``velocity``, ``dryden_length``, ``stick_variance`` and ``stick_tau``
+    have no default here: they come from the paper, MIL-HDBK-1797 and the fitted model, in
+    units this module does not convert (the gust node's parameter table supplies the paper's
+    8.73 ft/s and 1000 ft/s, the 1750 ft scale length, V = 0.061 (rad/s)^2 and the fitted
+    tau_n, in SI).
+    Other defaults: no gust, the stick noise on (seed 0), dt = 1 ms as the plant's default.
     """
 
     gust_type: str = "none"
-    gust_amplitude: float = SHARP_GUST_M_S
+    gust_amplitude: float
     gust_start: float = 0.0
     pulse_width: float = 0.01
     gust_length: float = 100.0
-    velocity: float = DESIGN_VELOCITY_M_S
+    velocity: float
     dryden_sigma: float = 1.0
-    dryden_length: float = 1750.0 * 0.3048
+    dryden_length: float
     seed: int = 0
     stick_noise: bool = True
-    stick_variance: float = 0.061
-    stick_tau: float = STICK_TAU_N
+    stick_variance: float
+    stick_tau: float
     command_type: str = "none"
     command_amplitude: float = 0.0
     command_start: float = 0.0
@@ -127,7 +124,8 @@ class SignalSource:
             else None
         )
         self._stick = (
-            stick_noise_sequence(c.dt, c.stick_variance, c.stick_tau, c.seed + 1)
+            stick_noise_sequence(c.dt, variance=c.stick_variance, tau=c.stick_tau,
+                                 seed=c.seed + 1)
             if c.stick_noise
             else None
         )

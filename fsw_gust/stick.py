@@ -1,15 +1,17 @@
 """Pilot stick commands as functions of simulation time (no ROS).
 
 The stick deflection is taken as the commanded pitch rate theta_c (rad/s, positive nose-up),
-as in the paper's Eq. (3) with the sign corrected to the stable form (DESIGN.md):
+as in the paper's Eq. (3) with the sign corrected to the stable form (the paper prints +1/tau_n):
 
     d(delta_s)/dt = -delta_s / tau_n + v,
 
 ``v`` zero-mean Gaussian white noise. ``variance`` V is the stationary variance of delta_s
-(Table 6: V = 0.061 (rad/s)^2), so the intensity of v is ``2 V / tau_n``. Sampled every dt the
-process is exactly ``delta_s[k+1] = a_d delta_s[k] + e[k]``, ``a_d = exp(-dt / tau_n)``,
-``e[k] ~ N(0, V (1 - a_d^2))``, started from N(0, V) so it is stationary from k = 0. Samples are
-indexed by k (time k dt) and drawn from a seeded ``numpy.random.Generator``.
+(the paper's Table 6: V = 0.061 (rad/s)^2), so the intensity of v is ``2 V / tau_n``. Both V
+and tau_n are arguments (the tau_n the SAS is designed for is the fitted
+``stick_time_constant`` of fsw_plant's model parameters). Sampled every dt the process is
+exactly ``delta_s[k+1] = a_d delta_s[k] + e[k]``, ``a_d = exp(-dt / tau_n)``,
+``e[k] ~ N(0, V (1 - a_d^2))``, started from N(0, V) so it is stationary from k = 0. Samples
+are indexed by k (time k dt) and drawn from a seeded ``numpy.random.Generator``.
 
 Deterministic commands: a step and a doublet (rad/s), functions of simulation time.
 """
@@ -22,14 +24,6 @@ import numpy as np
 
 from fsw_gust.gusts import EDGE_TOLERANCE_S
 from fsw_gust.noise import LinearGaussianSequence
-from fsw_plant.parameters import load_parameters
-
-#: Table 6's stationary variance of the commanded pitch rate, (rad/s)^2.
-STICK_VARIANCE = 0.061
-#: Neuromuscular time constant tau_n, s: the fitted ``stick_time_constant`` of the model
-#: parameters (Table 3's stick gain; DESIGN.md expected about 0.2 s), so that the stick the
-#: node injects is the one the SAS was designed for.
-STICK_TAU_N = load_parameters().stick_time_constant
 
 
 def gauss_markov_coefficients(dt: float, variance: float, tau: float) -> tuple[float, float]:
@@ -50,7 +44,7 @@ def gauss_markov_coefficients(dt: float, variance: float, tau: float) -> tuple[f
 
 
 def stick_noise_sequence(
-    dt: float, variance: float = STICK_VARIANCE, tau: float = STICK_TAU_N, seed: int = 0
+    dt: float, *, variance: float, tau: float, seed: int = 0
 ) -> LinearGaussianSequence:
     """Seeded Gauss-Markov stick samples (rad/s) indexed by k (time k dt)."""
     a_d, q = gauss_markov_coefficients(dt, variance, tau)
@@ -66,12 +60,13 @@ def stick_noise_sequence(
 def stick_noise(
     count: int,
     dt: float,
-    variance: float = STICK_VARIANCE,
-    tau: float = STICK_TAU_N,
+    *,
+    variance: float,
+    tau: float,
     seed: int = 0,
 ) -> np.ndarray:
     """Samples k = 0 .. count-1 of the stationary Gauss-Markov stick command, rad/s."""
-    return stick_noise_sequence(dt, variance, tau, seed).samples(count)
+    return stick_noise_sequence(dt, variance=variance, tau=tau, seed=seed).samples(count)
 
 
 def step_command(t, amplitude: float, start: float) -> np.ndarray:

@@ -14,6 +14,8 @@ RHO = 25.0
 VELOCITY_LABELS = {"L": 500.0, "D": 1000.0, "O": 1400.0, "H": 2000.0}
 #: Table 6 stick excitation: stationary variance of the commanded pitch rate, (rad/s)^2.
 STICK_VARIANCE = 0.061
+#: The sharp vertical gust of Figs. 4, 5, 12 and 13, ft/s (positive up).
+SHARP_GUST_FT_S = 8.73
 
 STATES = ("u0", "alpha", "theta", "q")
 FLEX_STATES = (*STATES, "Z_T", "Z_T_dot")

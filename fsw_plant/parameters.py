@@ -1,6 +1,6 @@
 """Model parameters that Table 1 does not pin, with units, bounds and meaning.
 
-They are fitted to the paper's own numbers by ``fsw_plant.fit`` and stored in
+They are fitted to the paper's own numbers by ``fsw_bringup_scripts.fit`` and stored in
 ``data/model_parameters.json``; every one is explicit and named here.
 """
 

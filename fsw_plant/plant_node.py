@@ -1,6 +1,6 @@
 """The plant node ``fsw_plant``: the linear FSW aircraft stepped exactly (ZOH) at dt.
 
-Topics (SI, REP 103; conversions in fsw_plant.ros_units), every message stamped with the sim
+Topics (SI, REP 103; conversions in fsw_plant.contract.units), every message stamped with the sim
 time t_k = k dt of its sample:
 
 - publishes ``/clock`` (t_k), ``/fsw/state`` (JointState, name = state names, position = x_k),
@@ -38,7 +38,7 @@ Reliability:
 - Bad samples on ``/fsw/surfaces`` and ``/fsw/gust`` (NaN/inf, arrays that do not match
   ``name``, unknown, duplicate or no names, malformed stamps, stamps other than the current
   lockstep step) are rejected before they touch the state, counted by topic and kind and
-  reported as WARN with the reason (fsw_gust.sample_checks).
+  reported as WARN with the reason (fsw_plant.contract.checks).
 - Watchdog: no surfaces for ``lockstep_timeout`` s (lockstep) or for ``watchdog_steps``
   consecutive ticks (realtime) is a silent SAS: ERROR on /diagnostics, the ``failsafe``
   surfaces (``hold`` the last applied, or ``neutral`` = 0 rad) are held, lockstep republishes
@@ -76,7 +76,14 @@ from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from fsw_gust.sample_checks import (
+from fsw_plant.actuators import (
+    DEFAULT_LIMITS,
+    ActuatorLimits,
+    apply_limits,
+    limit_values_problem,
+)
+from fsw_plant.aircraft import load_aircraft
+from fsw_plant.contract.checks import (
     Rejection,
     RejectionLog,
     check_finite,
@@ -85,21 +92,9 @@ from fsw_gust.sample_checks import (
     lockstep_stamp,
     stamp_to_ns,
 )
-from fsw_plant.actuators import (
-    DEFAULT_LIMITS,
-    ActuatorLimits,
-    apply_limits,
-    limit_values_problem,
-)
-from fsw_plant.aircraft import load_aircraft
-from fsw_plant.discrete import discretize
-from fsw_plant.envelope import DepartureBounds, departure
-from fsw_plant.latency import LatencyHistogram
-from fsw_plant.model import INPUTS, SURFACES, VELOCITY_RANGE, linearize
-from fsw_plant.parameters import load_parameters
-from fsw_plant.ros_runtime import DATA_QOS, ERROR, OK, WARN, StopFlag, diagnostic_array, status
-from fsw_plant.ros_units import from_si, gust_from_si, split_ns, to_si
-from fsw_plant.wire import (
+from fsw_plant.contract.runtime import DATA_QOS, ERROR, OK, WARN, StopFlag, diagnostic_array, status
+from fsw_plant.contract.units import from_si, gust_from_si, split_ns, to_si
+from fsw_plant.contract.wire import (
     JointSample,
     JointStateReader,
     JointStateWriter,
@@ -107,6 +102,11 @@ from fsw_plant.wire import (
     WireError,
     encode_clock,
 )
+from fsw_plant.discrete import discretize
+from fsw_plant.envelope import DepartureBounds, departure
+from fsw_plant.latency import LatencyHistogram
+from fsw_plant.model import INPUTS, SURFACES, VELOCITY_RANGE, linearize
+from fsw_plant.parameters import load_parameters
 
 MODES = ("lockstep", "realtime")
 FAILSAFES = ("hold", "neutral")
@@ -659,7 +659,7 @@ def _reliability_problem(name: str, value: object) -> str:
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``ros2 run fsw_plant plant_node``."""
-    from fsw_plant.ros_runtime import run
+    from fsw_plant.contract.runtime import run
     return run([lambda ctx, stop: PlantNode(ctx, stop)], args=args)
 
 

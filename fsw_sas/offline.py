@@ -16,9 +16,10 @@ import numpy as np
 
 from fsw_plant.discrete import discretize
 from fsw_plant.model import INPUTS, linearize
+from fsw_plant.paper import STICK_VARIANCE
 from fsw_sas.gain_sets import GainSet
 from fsw_sas.implementation import OutputFeedbackLaw, output_feedback_loop
-from fsw_sas.rms import STICK_VARIANCE, rms_activity, sampled_stick_rms
+from fsw_sas.rms import rms_activity, sampled_stick_rms
 from fsw_sas.sampled_data import SampledResponse, discrete_law, simulate
 
 
@@ -79,10 +80,10 @@ def continuous_impulse(velocity_ft_s: float, flexible: bool, gains: GainSet, t: 
 
 
 def stick_rms(velocity_ft_s: float, flexible: bool, gains: GainSet, dt: float, *,
-              tau_n: float = 0.2, variance: float = STICK_VARIANCE,
+              tau_n: float | None = None, variance: float = STICK_VARIANCE,
               ) -> tuple[dict[str, float], dict[str, float]]:
-    """Stationary RMS (rad) of each of ``gains.surfaces`` under the stick noise (tau_n s,
-    variance (rad/s)^2): (sampled-data loop at ``dt`` s, continuous loop)."""
+    """Stationary RMS (rad) of each of ``gains.surfaces`` under the stick noise (tau_n s, None
+    = the fitted value; variance (rad/s)^2): (sampled-data loop at ``dt`` s, continuous loop)."""
     plant = linearize(float(velocity_ft_s), flexible=flexible)
     Ad, Bd = discretize(plant.A, plant.B, dt)
     rows = [plant.output_labels.index(y) for y in gains.measurements]

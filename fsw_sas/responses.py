@@ -24,8 +24,7 @@ import control
 import numpy as np
 import scipy.linalg
 
-#: The paper's sharp gust, ft/s (0.5 deg of angle of attack at 1000 ft/s).
-GUST_FT_S = 8.73
+from fsw_plant.paper import SHARP_GUST_FT_S
 
 
 @dataclass(frozen=True)
@@ -69,7 +68,7 @@ def free_response(A: np.ndarray, x0: np.ndarray, dt: float, steps: int) -> np.nd
 
 
 def sharp_gust_response(loop: control.StateSpace, velocity: float, *,
-                        amplitude: float = GUST_FT_S, t_final: float = 3.0,
+                        amplitude: float = SHARP_GUST_FT_S, t_final: float = 3.0,
                         dt: float = 0.001) -> GustResponse:
     """Response of ``loop`` to the paper's sharp-edged gust of ``amplitude`` ft/s (up) at
     ``velocity`` ft/s, relative to the rising air: the free response from
@@ -88,7 +87,7 @@ def sharp_gust_response(loop: control.StateSpace, velocity: float, *,
                         states=free_response(loop.A, x0, dt, steps), names=states)
 
 
-def gust_response(loop: control.StateSpace, *, amplitude: float = GUST_FT_S,
+def gust_response(loop: control.StateSpace, *, amplitude: float = SHARP_GUST_FT_S,
                   duration: float = 1.0, t_final: float = 3.0,
                   dt: float = 0.001) -> GustResponse:
     """Response of ``loop`` (inputs include 'gust', ft/s) to the impulsive gust of area

@@ -25,11 +25,10 @@ import control
 import numpy as np
 import scipy.linalg
 
+from fsw_plant.paper import STICK_VARIANCE
+from fsw_plant.parameters import load_parameters
 from fsw_sas.sampled_data import DiscreteLaw
 from fsw_sas.synthesis import STICK_STATE
-
-#: Stationary variance of the commanded pitch rate, (rad/s)^2 (Table 6).
-STICK_VARIANCE = 0.061
 
 
 def stick_augmented(A: np.ndarray, b_stick: np.ndarray, C: np.ndarray, d_stick: np.ndarray,
@@ -59,9 +58,11 @@ def stationary_covariance(A: np.ndarray, G: np.ndarray, W: float) -> np.ndarray:
     return 0.5 * (P + P.T)
 
 
-def rms_activity(loop: control.StateSpace, *, tau_n: float = 0.2,
+def rms_activity(loop: control.StateSpace, *, tau_n: float | None = None,
                  variance: float = STICK_VARIANCE) -> dict[str, float]:
     """Stationary RMS of every output of ``loop`` under the stick noise, by output name.
+
+    ``tau_n`` (s) None: the fitted stick time constant; ``variance`` (rad/s)^2: the paper's V.
 
     ``loop`` is a closed loop from fsw_sas.implementation (inputs (theta_c, gust); outputs
     the plant's outputs then the surfaces), so the result holds e.g. 'canard' in rad, 'q' in
@@ -69,6 +70,8 @@ def rms_activity(loop: control.StateSpace, *, tau_n: float = 0.2,
     """
     if not np.isfinite(variance) or variance < 0.0:
         raise ValueError(f"variance must be finite and >= 0 (rad/s)^2, got {variance!r}")
+    if tau_n is None:
+        tau_n = load_parameters().stick_time_constant
     i = loop.input_labels.index(STICK_STATE)
     A_a, G, C_a = stick_augmented(loop.A, loop.B[:, i], loop.C, loop.D[:, i], tau_n)
     P = stationary_covariance(A_a, G, 2.0 * variance / tau_n)
@@ -79,7 +82,7 @@ def rms_activity(loop: control.StateSpace, *, tau_n: float = 0.2,
 
 
 def sampled_stick_rms(Ad: np.ndarray, Bu: np.ndarray, C: np.ndarray, Du: np.ndarray,
-                      law: DiscreteLaw, dt: float, *, tau_n: float = 0.2,
+                      law: DiscreteLaw, dt: float, *, tau_n: float | None = None,
                       variance: float = STICK_VARIANCE) -> tuple[np.ndarray, np.ndarray]:
     """Stationary RMS of the surface commands u_k (rad) and of the states x_k (paper's units)
     of the sampled-data loop under the exactly sampled stick noise (see the module doc).
@@ -87,8 +90,10 @@ def sampled_stick_rms(Ad: np.ndarray, Bu: np.ndarray, C: np.ndarray, Du: np.ndar
     Ad (n, n), Bu (n, m): the plant's ZOH matrices for the surfaces of ``law``; C (p, n) and
     Du (p, m): the measurement rows of the law's inputs and their surface feedthrough;
     dt (s) the sample time, tau_n (s) and variance ((rad/s)^2) the stick model. Raises
-    ValueError if the sampled loop is not stable.
+    ValueError if the sampled loop is not stable. ``tau_n`` None: the fitted value.
     """
+    if tau_n is None:
+        tau_n = load_parameters().stick_time_constant
     if not (math.isfinite(dt) and dt > 0.0 and math.isfinite(tau_n) and tau_n > 0.0):
         raise ValueError(f"dt and tau_n must be positive and finite (s), got {dt!r}, {tau_n!r}")
     n, m = Bu.shape

@@ -7,7 +7,7 @@ waits for the command with the same stamp (theta_c = ``twist.angular.y``, rad/s)
 theta_c = 0.
 
 Gains are parameters (paper's sign u = +G y, paper's units; converted from the SI topics in
-fsw_plant.ros_units): ``gains.surfaces`` and ``gains.measurements`` (names), ``gains.G_y``
+fsw_plant.contract.units): ``gains.surfaces`` and ``gains.measurements`` (names), ``gains.G_y``
 (surfaces x measurements, row-major), ``gains.G_thetac`` (surfaces), ``gains.feedthrough``
 (measurements x surfaces, row-major, the design model's D used to solve the algebraic loop;
 empty = none), ``gains.description``. They are validated together in the on-set callback
@@ -52,7 +52,13 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
-from fsw_gust.sample_checks import (
+from fsw_plant.actuators import (
+    DEFAULT_LIMITS,
+    ActuatorLimits,
+    apply_limits,
+    limit_values_problem,
+)
+from fsw_plant.contract.checks import (
     NS_PER_S,
     Rejection,
     RejectionLog,
@@ -63,22 +69,16 @@ from fsw_gust.sample_checks import (
     classify_stamp,
     stamp_to_ns,
 )
-from fsw_plant.actuators import (
-    DEFAULT_LIMITS,
-    ActuatorLimits,
-    apply_limits,
-    limit_values_problem,
-)
-from fsw_plant.model import SURFACES, VELOCITY_RANGE, linearize
-from fsw_plant.ros_runtime import DATA_QOS, OK, WARN, StopFlag, diagnostic_array, status
-from fsw_plant.ros_units import from_si, to_si
-from fsw_plant.wire import (
+from fsw_plant.contract.runtime import DATA_QOS, OK, WARN, StopFlag, diagnostic_array, status
+from fsw_plant.contract.units import from_si, to_si
+from fsw_plant.contract.wire import (
     JointSample,
     JointStateReader,
     JointStateWriter,
     VectorReader,
     WireError,
 )
+from fsw_plant.model import SURFACES, VELOCITY_RANGE, linearize
 from fsw_sas.blend import BlendRefusedError, blend_fraction, require_stable_blend
 from fsw_sas.gain_sets import KNOWN_SIGNALS, KNOWN_SURFACES, design_gain_set
 from fsw_sas.implementation import ImplementationError, OutputFeedbackLaw
@@ -518,7 +518,7 @@ def _parameter_problem(name: str, value: object) -> str:
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``ros2 run fsw_sas sas_node``."""
-    from fsw_plant.ros_runtime import run
+    from fsw_plant.contract.runtime import run
     return run([lambda ctx, stop: SasNode(ctx, stop)], args=args)
 
 

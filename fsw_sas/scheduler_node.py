@@ -36,9 +36,9 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter, parameter_value_to_python
 from std_srvs.srv import Trigger
 
+from fsw_plant.contract.runtime import StopFlag, make_executor
 from fsw_plant.model import VELOCITY_RANGE
 from fsw_plant.parameters import load_parameters
-from fsw_plant.ros_runtime import StopFlag, make_executor
 from fsw_sas.gain_sets import scheduled_gain_set
 from fsw_sas.schedule import GainSchedule, synthesize_schedule
 from fsw_sas.synthesis import SynthesisError
@@ -212,7 +212,7 @@ def _parameter_problem(name: str, value: object) -> str:
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``ros2 run fsw_sas gain_scheduler``."""
-    from fsw_plant.ros_runtime import run
+    from fsw_plant.contract.runtime import run
     return run([lambda ctx, stop: GainSchedulerNode(ctx, stop)], args=args)
 
 

@@ -16,8 +16,8 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from ros_helpers import spin_until
 from sensor_msgs.msg import JointState
 
+from fsw_plant.contract.units import from_si, gust_to_si
 from fsw_plant.plant_node import PlantNode
-from fsw_plant.ros_units import from_si, gust_to_si
 from fsw_sas.gain_sets import design_gain_set
 from fsw_sas.offline import sampled_loop
 from fsw_sas.sas_node import SasNode

@@ -33,7 +33,8 @@ from ros_helpers import (
 from sensor_msgs.msg import JointState
 
 from fsw_bringup_scripts.bag_tools import bag_info, field_series
-from fsw_gust.signals import SignalConfig, SignalSource
+from fsw_gust.gust_node import default_config
+from fsw_gust.signals import SignalSource
 
 QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 #: A second domain outside conftest's 1..200, so parallel test processes do not collide.
@@ -53,7 +54,8 @@ class Domain:
         self.gusts: list[Vector3Stamped] = []
         self.node.create_subscription(Vector3Stamped, "/fsw/gust", self.gusts.append, QOS)
         self.state = self.node.create_publisher(JointState, "/fsw/state", QOS)
-        self.reference = SignalSource(SignalConfig(gust_type="dryden", dryden_sigma=2.0, seed=seed))
+        self.reference = SignalSource(default_config(gust_type="dryden", dryden_sigma=2.0,
+                                                     seed=seed))
 
     def ready(self) -> bool:
         """Gust node and recorder subscribe to /fsw/state; probe and recorder to /fsw/gust."""

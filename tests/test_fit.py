@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from fsw_plant.fit import STAGES, fit
+from fsw_bringup_scripts.fit import STAGES, fit
 from fsw_plant.parameters import SPECS, default_parameter_path, load_parameters
 
 

@@ -16,12 +16,13 @@ pytest.importorskip("rclpy")
 
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
+from references import STICK
 
 from fsw_bringup_scripts.graph import GraphConfig
 from fsw_bringup_scripts.graph_bag import read_samples, run_recorded
 from fsw_bringup_scripts.record import GRAPH_TOPICS
 from fsw_gust.stick import stick_noise
-from fsw_plant.ros_units import gust_to_si
+from fsw_plant.contract.units import gust_to_si
 from fsw_sas.gain_sets import design_gain_set
 from fsw_sas.offline import sampled_loop
 
@@ -84,7 +85,8 @@ def test_every_sample_recorded_once_with_exact_stamps(bags):
         "/fsw/pitch_rate_command"]], samples.theta_c)
     # The bag is the closed loop: the offline sampled loop driven by the recorded gust and the
     # gust node's stick sequence (seed + 1) reproduces the recorded states.
-    np.testing.assert_array_equal(samples.theta_c, stick_noise(STEPS + 1, DT, seed=SEED + 1))
+    np.testing.assert_array_equal(samples.theta_c,
+                                  stick_noise(STEPS + 1, DT, **STICK, seed=SEED + 1))
     ref = sampled_loop(1000.0, True, design_gain_set(1000.0, flexible=True), DT, STEPS,
                        gust_ft_s=samples.gust_ft_s[:STEPS], theta_c=samples.theta_c[:STEPS])
     assert np.max(np.abs(samples.x - ref.x)) / np.max(np.abs(ref.x)) < 1e-9

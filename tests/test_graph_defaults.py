@@ -24,13 +24,14 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from references import STICK
 from ros_helpers import child_processes, spin_until, stamp_ns
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from test_ament_index import EXECUTABLES, resolve_executable
 
 from fsw_gust.stick import stick_noise
-from fsw_plant.ros_units import from_si
+from fsw_plant.contract.units import from_si
 from fsw_sas.gain_sets import design_gain_set
 from fsw_sas.offline import sampled_loop
 
@@ -135,5 +136,5 @@ def test_default_executables_fly_the_closed_loop(ros_context):
     # The design point under the gust node's default stick sequence (its seed 0 + 1).
     n = int(k[-1])
     ref = sampled_loop(1000.0, True, design_gain_set(1000.0), 0.001, n,
-                       theta_c=stick_noise(n, 0.001, seed=1))
+                       theta_c=stick_noise(n, 0.001, **STICK, seed=1))
     assert np.max(np.abs(x - ref.x[k])) / np.max(np.abs(ref.x)) < 1e-9

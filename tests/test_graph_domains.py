@@ -17,6 +17,7 @@ import pytest
 
 pytest.importorskip("rclpy")
 
+from references import STICK
 from ros_helpers import child_processes
 
 from fsw_bringup_scripts.bag_tools import bag_info
@@ -53,7 +54,7 @@ def test_two_graphs_on_two_domains_each_match_their_own_reference(ros_domain, tm
         expected = np.arange(STEPS + 1, dtype=np.int64) * round(DT * 1e9)
         for topic, stamps in rec.stamps.items():
             np.testing.assert_array_equal(stamps, expected, err_msg=f"{domain} {topic}")
-        theta_c = stick_noise(STEPS + 1, DT, seed=seed + 1)
+        theta_c = stick_noise(STEPS + 1, DT, **STICK, seed=seed + 1)
         np.testing.assert_array_equal(rec.theta_c, theta_c)
         ref = sampled_loop(1000.0, True, gains, DT, STEPS, theta_c=theta_c[:STEPS])
         assert np.max(np.abs(rec.x - ref.x)) / np.max(np.abs(ref.x)) < 1e-9, domain

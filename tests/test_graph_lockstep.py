@@ -11,9 +11,9 @@ pytest.importorskip("rclpy")
 
 from fsw_bringup_scripts.graph import GraphConfig, run_lockstep
 from fsw_bringup_scripts.injector import pulse
+from fsw_plant.contract.runtime import make_executor
+from fsw_plant.contract.units import gust_to_si
 from fsw_plant.plant_node import PlantNode
-from fsw_plant.ros_runtime import make_executor
-from fsw_plant.ros_units import gust_to_si
 from fsw_sas.gain_sets import design_gain_set
 from fsw_sas.offline import continuous_impulse, continuous_initial, sampled_loop
 

@@ -17,7 +17,7 @@ from rclpy.node import Node
 from ros_helpers import spin_until
 
 from fsw_bringup_scripts.graph import Probe
-from fsw_plant.ros_runtime import make_executor
+from fsw_plant.contract.runtime import make_executor
 from fsw_sas.gain_sets import design_gain_set
 from fsw_sas.offline import sampled_loop
 

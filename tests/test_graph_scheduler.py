@@ -16,8 +16,8 @@ from rclpy.parameter import Parameter
 from std_srvs.srv import Trigger
 
 from fsw_bringup_scripts.graph import Probe
+from fsw_plant.contract.runtime import StopFlag, make_executor, spin_until
 from fsw_plant.plant_node import PlantNode
-from fsw_plant.ros_runtime import StopFlag, make_executor, spin_until
 from fsw_sas.gain_sets import scheduled_gain_set
 from fsw_sas.offline import sampled_loop
 from fsw_sas.sas_node import SasNode

@@ -34,9 +34,9 @@ from ros_helpers import (
 )
 from sensor_msgs.msg import JointState
 
-from fsw_gust.gust_node import GustNode
-from fsw_gust.sample_checks import KINDS, NS_PER_S
-from fsw_gust.signals import SignalConfig, SignalSource
+from fsw_gust.gust_node import GustNode, default_config
+from fsw_gust.signals import SignalSource
+from fsw_plant.contract.checks import KINDS, NS_PER_S
 
 QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 SIGNALS = {
@@ -44,7 +44,7 @@ SIGNALS = {
     "command_type": "doublet", "command_amplitude": 0.1, "command_start": 0.05,
     "doublet_width": 0.05,
 }
-REFERENCE = SignalSource(SignalConfig(**SIGNALS))
+REFERENCE = SignalSource(default_config(**SIGNALS))
 HORIZON_NS = NS_PER_S  # the node's default future_horizon, 1 s
 
 

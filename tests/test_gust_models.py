@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from fsw_gust.gusts import (
-    SHARP_GUST_FT_S,
     dryden_low_altitude_scales,
     dryden_vertical,
     dryden_vertical_autocorrelation,
@@ -24,15 +23,17 @@ from fsw_gust.gusts import (
 )
 from fsw_gust.noise import discretize_stochastic, stationary_covariance
 from fsw_gust.stick import (
-    STICK_TAU_N,
-    STICK_VARIANCE,
     doublet_command,
     gauss_markov_coefficients,
     step_command,
     stick_noise,
     stick_noise_sequence,
 )
+from fsw_plant.paper import SHARP_GUST_FT_S, STICK_VARIANCE
+from fsw_plant.parameters import load_parameters
 
+STICK_TAU_N = load_parameters().stick_time_constant
+STICK = {"variance": STICK_VARIANCE, "tau": STICK_TAU_N}
 DT = 0.01
 # Low-altitude Dryden at 500 ft, moderate turbulence (W20 = 30 kt = 50.6 ft/s), 1000 ft/s.
 SIGMA, LENGTH = dryden_low_altitude_scales(500.0, 50.6)
@@ -52,7 +53,7 @@ def test_pulse_area_matches_samples():
     assert np.count_nonzero(w) == 5
     assert np.sum(w) * DT == pytest.approx(pulse_area(8.73, 0.05), rel=1e-12)
     assert pulse_amplitude_for_area(pulse_area(8.73, 0.05), 0.05) == pytest.approx(8.73)
-    sharp = sharp_gust(t)
+    sharp = sharp_gust(t, SHARP_GUST_FT_S)
     assert sharp[0] == SHARP_GUST_FT_S and np.count_nonzero(sharp) == 1
 
 
@@ -107,7 +108,7 @@ def test_gauss_markov_stick_statistics():
     assert a_d == pytest.approx(math.exp(-DT / STICK_TAU_N))
     assert q == pytest.approx(STICK_VARIANCE * (1 - a_d**2))
     n = 400_000
-    x = stick_noise(n, DT, seed=3)
+    x = stick_noise(n, DT, **STICK, seed=3)
     rel_se = math.sqrt(2 * STICK_TAU_N / (n * DT))
     assert np.var(x) == pytest.approx(STICK_VARIANCE, rel=4 * rel_se)
     r = autocorrelation(x - x.mean(), np.array([0, 1, 20]))
@@ -124,8 +125,8 @@ def test_same_seed_same_samples_any_access_order():
     assert not np.allclose(a, c)
     seq = dryden_vertical_sequence(SIGMA, LENGTH, U, DT, seed=11)
     assert [seq.sample(k) for k in (10, 3, 499, 0)] == [a[10], a[3], a[499], a[0]]
-    stick = stick_noise_sequence(DT, seed=5)
-    s = stick_noise(100, DT, seed=5)
+    stick = stick_noise_sequence(DT, **STICK, seed=5)
+    s = stick_noise(100, DT, **STICK, seed=5)
     assert stick.sample(42) == s[42]
     assert stick.sample(7) == s[7]
 

@@ -18,8 +18,8 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from ros_helpers import spin_until
 from sensor_msgs.msg import JointState
 
-from fsw_gust.gust_node import GustNode
-from fsw_gust.signals import SignalConfig, SignalSource
+from fsw_gust.gust_node import GustNode, default_config
+from fsw_gust.signals import SignalSource
 
 QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 DT = 0.01
@@ -92,7 +92,7 @@ def test_lockstep_one_sample_per_state_stamped_and_deterministic(graph):
     assert len({g.vector.z for g in gusts}) > 50  # it is turbulence, not a constant
 
     # The doublet is in there: command minus the stick noise alone.
-    noise_only = SignalSource(SignalConfig(stick_noise=True, seed=42))
+    noise_only = SignalSource(default_config(stick_noise=True, seed=42))
     doublet = [c.twist.angular.y - noise_only.command(k * DT)
                for k, c in zip(steps[:60], commands, strict=False)]
     assert doublet[10:20] == pytest.approx([0.1] * 10)

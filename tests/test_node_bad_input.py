@@ -24,8 +24,8 @@ from node_graph import DT_NS, PacedGraph, stamp
 from ros_helpers import spin_until
 from sensor_msgs.msg import JointState
 
-from fsw_gust.sample_checks import NS_PER_S
-from fsw_plant.wire import JointStateWriter, VectorWriter
+from fsw_plant.contract.checks import NS_PER_S
+from fsw_plant.contract.wire import JointStateWriter, VectorWriter
 
 TOPICS = ("/fsw/surfaces", "/fsw/gust", "/fsw/measurements", "/fsw/pitch_rate_command")
 MEASUREMENTS = ["u0", "n_z", "theta", "q", "Z_T", "Z_T_dot"]

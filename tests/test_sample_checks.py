@@ -1,4 +1,4 @@
-"""Pure stamp and array checks (fsw_gust.sample_checks), without ROS."""
+"""Pure stamp and array checks (fsw_plant.contract.checks), without ROS."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from fsw_gust.sample_checks import (
+from fsw_plant.contract.checks import (
     NS_PER_S,
     Rejection,
     StampPolicy,
@@ -16,7 +16,7 @@ from fsw_gust.sample_checks import (
     format_ns,
     stamp_to_ns,
 )
-from fsw_plant.wire import JointSample
+from fsw_plant.contract.wire import JointSample
 
 POLICY = StampPolicy(past_tolerance_ns=0, future_horizon_ns=NS_PER_S)
 

@@ -1,4 +1,5 @@
-"""The CDR codec of the /fsw samples (fsw_plant.wire) against rclpy's own serializer, and over DDS.
+"""The CDR codec of the /fsw samples (fsw_plant.contract.wire) against rclpy's serializer, and
+over DDS.
 
 Padding bytes are not compared (rclpy leaves them uninitialized); every field is, both ways:
 our bytes deserialized by rclpy, and rclpy's bytes decoded by ours.
@@ -19,8 +20,8 @@ from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from fsw_plant.ros_runtime import DATA_QOS, make_executor
-from fsw_plant.wire import (
+from fsw_plant.contract.runtime import DATA_QOS, make_executor
+from fsw_plant.contract.wire import (
     JointStateReader,
     JointStateWriter,
     VectorReader,

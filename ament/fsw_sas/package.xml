@@ -7,14 +7,16 @@
   <maintainer email="fsw-sas@example.com">FSW SAS team</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>fsw_plant</exec_depend>
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
-  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-control</exec_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -134,7 +134,7 @@ def _locus(args) -> None:
     if args.v_to <= args.v_from:
         raise CliError("fsw-model: error: --to must be greater than --from", status=2)
     # Imported here: matplotlib is needed (and slow to import) only for this command.
-    from fsw_sas.locus_figure import open_loop_locus_figure
+    from fsw_bringup_scripts.locus_figure import open_loop_locus_figure
 
     fig = open_loop_locus_figure(args.v_from, args.v_to, args.points, flexible=not args.rigid)
     fig.savefig(args.output, dpi=120)

@@ -138,7 +138,7 @@ def check_joint_state(
     sample: object, last_ns: int | None, policy: StampPolicy
 ) -> tuple[int, str] | Rejection:
     """Check a decoded ``sensor_msgs/JointState`` sample (duck-typed, as
-    fsw_plant.wire.JointSample: ``sec``, ``nanosec``, ``name``, ``position``, ``velocity``,
+    fsw_plant.contract.wire.JointSample: ``sec``, ``nanosec``, ``name``, ``position``, ``velocity``,
     ``effort``).
 
     Returns ``(stamp ns, "new" | "repeat")`` for a good sample, else the first Rejection found:

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import scipy.io
 
-from fsw_plant.cli import main
+from fsw_bringup_scripts.model_cli import main
 from fsw_plant.model import linearize
 
 JSON_KEYS = {"velocity_ft_s", "states", "inputs", "disturbances", "outputs", "A", "B",
@@ -93,7 +93,8 @@ def test_bad_arguments_give_one_line_and_nonzero_exit(capsys, argv):
 
 def test_console_entry_point_has_no_traceback(tmp_path):
     env = dict(os.environ, MPLBACKEND="Agg")
-    proc = subprocess.run([sys.executable, "-m", "fsw_plant.cli", "export", "--velocity", "-1",
+    proc = subprocess.run([sys.executable, "-m", "fsw_bringup_scripts.model_cli", "export",
+                           "--velocity", "-1",
                            "--output", str(tmp_path / "m.json")], capture_output=True,
                           text=True, env=env, timeout=120)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr

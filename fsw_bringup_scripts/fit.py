@@ -212,7 +212,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         write_parameters(
             args.output, result.params,
-            description="Model parameters fitted by fsw_plant.fit to the paper's targets",
+            description="Model parameters fitted by fsw_bringup_scripts.fit to the paper's targets",
             fitted_on=datetime.date.today().isoformat(),
             stages=result.stages,
             residuals=result.residuals,
