@@ -40,8 +40,9 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 from fsw_bringup_scripts.graph import GraphConfig, make_factories
 from fsw_bringup_scripts.injector import calm
-from fsw_plant.contract.runtime import DATA_QOS, StopFlag, make_executor, spin_until
-from fsw_sas.gain_sets import design_gain_set
+from fsw_plant.contract.runtime import StopFlag, make_executor, spin_until
+from fsw_plant.contract.topics import DATA_QOS
+from fsw_sas.designs import design_law
 
 HOPS = ("/bench/state", "/bench/command", "/bench/surfaces")
 
@@ -227,7 +228,7 @@ def graph_config(steps: int, executor_kind: str, mode: str = "lockstep", dt: flo
                  duration: float | None = None) -> GraphConfig:
     return GraphConfig(flexible=True, dt=dt, mode=mode,
                        duration=steps * dt if duration is None else duration,
-                       gains=design_gain_set(1000.0, flexible=True),
+                       law=design_law(1000.0, flexible=True),
                        injection=calm if mode == "lockstep" else None,
                        executor=executor_kind, lockstep_timeout=5.0)
 

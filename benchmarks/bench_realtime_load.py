@@ -24,7 +24,7 @@ import time
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 from fsw_bringup_scripts.graph import GraphConfig, run_lockstep
-from fsw_sas.gain_sets import design_gain_set
+from fsw_sas.designs import design_law
 
 CASES = {"none": None, "busy": 0, "busy-niced": 19}
 DT = 0.002
@@ -41,7 +41,7 @@ def spinner(seconds: float, niceness: int) -> subprocess.Popen:
 def realtime_run(seconds: float, executor: str, niceness: int | None) -> dict[str, object]:
     """One realtime run of ``seconds`` s; the plant's diagnostics values at the end."""
     config = GraphConfig(flexible=True, dt=DT, mode="realtime", duration=seconds,
-                         gains=design_gain_set(1000.0, flexible=True), executor=executor)
+                         law=design_law(1000.0, flexible=True), executor=executor)
     busy = None if niceness is None else spinner(seconds + 5.0, niceness)
     try:
         time.sleep(0.2)

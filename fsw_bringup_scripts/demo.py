@@ -39,7 +39,8 @@ from fsw_bringup_scripts.graph import GraphConfig
 from fsw_bringup_scripts.graph_bag import read_samples, run_recorded
 from fsw_plant.contract.units import gust_to_si
 from fsw_plant.paper import SHARP_GUST_FT_S
-from fsw_sas.gain_sets import GainSet, design_gain_set
+from fsw_sas.control_law import ControlLaw
+from fsw_sas.designs import design_law
 from fsw_sas.offline import Reference, continuous_impulse, continuous_initial, sampled_loop
 
 GUSTS = ("step", "initial", "pulse")
@@ -93,7 +94,7 @@ def describe_gust(gust: str, velocity_ft_s: float, pulse_width: float) -> str:
     }[gust]
 
 
-def summary(rec: Samples, velocity_ft_s: float, gains: GainSet,
+def summary(rec: Samples, velocity_ft_s: float, gains: ControlLaw,
             gust: str) -> tuple[dict[str, float], Reference]:
     """Peaks, settling time, RMS surfaces, differences from the offline responses; and the
     continuous-time reference (alpha relative to the air for the step gust)."""
@@ -158,7 +159,7 @@ def plot(rec: Samples, cont: Reference, path: str, velocity_ft_s: float,
     plt.close(fig)
 
 
-def fly(velocity_ft_s: float, gains: GainSet, gust: str, duration: float, dt: float,
+def fly(velocity_ft_s: float, gains: ControlLaw, gust: str, duration: float, dt: float,
         executor: str, bag: Path, storage: str = "mcap", quiet: bool = False) -> dict[str, int]:
     """Run the lockstep graph once in this process, recorded to ``bag``; returns the
     recorder's message counts by topic."""
@@ -169,7 +170,7 @@ def fly(velocity_ft_s: float, gains: GainSet, gust: str, duration: float, dt: fl
     gust_node = {"gust_type": "sharp", "gust_amplitude": gust_to_si(SHARP_GUST_FT_S),
                  "pulse_width": width, "dt": dt, "stick_noise": False}
     config = GraphConfig(velocity_ft_s=velocity_ft_s, flexible=True, dt=dt, duration=duration,
-                         initial_state=x0 if gust == "initial" else [], gains=gains,
+                         initial_state=x0 if gust == "initial" else [], law=gains,
                          gust_parameters={} if gust == "initial" else gust_node,
                          executor=executor)
     nodes = ("plant", "sas") if gust == "initial" else ("plant", "sas", "gust")
@@ -203,7 +204,7 @@ def main(argv: list[str] | None = None) -> int:
     png, bag = out / "fsw_demo_fig12.png", out / "fsw_demo_bag"
     if bag.exists():
         shutil.rmtree(bag)
-    gains = design_gain_set(1000.0, flexible=True)
+    gains = design_law(1000.0, flexible=True)
     print(f"gains: {gains.description}; measurements {', '.join(gains.measurements)}")
     print(f"gust: {describe_gust(args.gust, 1000.0, args.duration + args.dt)}")
     print(f"recording to {bag} ({args.storage})")

@@ -19,26 +19,22 @@ import rclpy
 from rclpy.context import Context
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 
 from fsw_bringup_scripts.injector import Injection, InjectorNode
-from fsw_plant.contract.runtime import DATA_QOS, StopFlag, make_executor, spin_until
+from fsw_plant.contract import topics
+from fsw_plant.contract.runtime import StopFlag, make_executor, spin_until
 from fsw_plant.contract.units import from_si, stamp_ns
 from fsw_plant.plant_node import PlantNode
-from fsw_sas.gain_sets import GainSet
+from fsw_sas.control_law import ControlLaw
 from fsw_sas.sas_node import SasNode
 
 NODES = ("plant", "sas", "injector", "gust", "scheduler")
-#: The probe's subscriptions: DATA_QOS with a deep history, so a probe whose executor falls
-#: behind the loop for a while (another process, a busy machine) still takes every sample.
-OBSERVER_QOS = QoSProfile(depth=1000, reliability=DATA_QOS.reliability,
-                          history=DATA_QOS.history, durability=DATA_QOS.durability)
 
 
 @dataclass
 class GraphConfig:
-    """What to run: plant settings (paper's units), the SAS gains, an optional injector."""
+    """What to run: plant settings (paper's units), the SAS's law, an optional injector."""
 
     velocity_ft_s: float = 1000.0
     flexible: bool = True
@@ -46,7 +42,7 @@ class GraphConfig:
     duration: float = 3.0
     mode: str = "lockstep"
     initial_state: list[float] = field(default_factory=list)
-    gains: GainSet | None = None
+    law: ControlLaw | None = None
     injection: Injection | None = None
     lockstep_timeout: float = 1.0
     min_state_subscribers: int = 0
@@ -71,9 +67,9 @@ class GraphConfig:
         return [Parameter(k, value=v) for k, v in values.items()]
 
     def sas_parameters(self) -> list[Parameter]:
-        if self.gains is None:
+        if self.law is None:
             return []
-        return [Parameter(k, value=v) for k, v in self.gains.parameters().items()]
+        return [Parameter(k, value=v) for k, v in self.law.parameters().items()]
 
 
 NodeFactory = Callable[[Context, StopFlag], Node]
@@ -103,7 +99,7 @@ def make_factories(config: GraphConfig, nodes: tuple[str, ...],
         factories.append(lambda ctx, stop: InjectorNode(ctx, injection, config.dt))
     if "gust" in nodes:
         from fsw_gust.gust_node import GustNode
-        factories.append(lambda ctx, stop: GustNode(context=ctx, parameter_overrides=[
+        factories.append(lambda ctx, stop: GustNode(ctx, stop, parameter_overrides=[
             Parameter(k, value=v) for k, v in config.gust_parameters.items()]))
     if "scheduler" in nodes:
         from fsw_sas.scheduler_node import GainSchedulerNode
@@ -122,8 +118,8 @@ class Probe(Node):
         self.surfaces: dict[int, np.ndarray] = {}
         self.state_names: tuple[str, ...] = ()
         self.surface_names: tuple[str, ...] = ()
-        self.create_subscription(JointState, "/fsw/state", self._on_state, OBSERVER_QOS)
-        self.create_subscription(JointState, "/fsw/surfaces", self._on_surfaces, OBSERVER_QOS)
+        self.create_subscription(JointState, topics.STATE, self._on_state, topics.DATA_QOS)
+        self.create_subscription(JointState, topics.SURFACES, self._on_surfaces, topics.DATA_QOS)
 
     def _on_state(self, msg: JointState) -> None:
         self.state_names = tuple(msg.name)
@@ -190,13 +186,13 @@ def run_lockstep(config: GraphConfig, nodes: tuple[str, ...] = ("plant", "sas"),
         for node in made.values():
             executor.add_node(node)
         plant = made.get("plant")
-        done = until or (lambda: plant is not None and plant.finished)
+        done = until or (lambda: plant is not None and plant.protocol.finished)
 
         def check() -> None:
             if done():
                 stop.set()
             if progress is not None and plant is not None:
-                progress(plant.t_ns * 1e-9)
+                progress(plant.protocol.t_ns * 1e-9)
 
         check()
         spin_until(executor, stop, wall_timeout, every=check, shutdown=False)

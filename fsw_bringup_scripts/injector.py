@@ -17,7 +17,7 @@ from rclpy.context import Context
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from fsw_plant.contract.runtime import DATA_QOS
+from fsw_plant.contract import topics
 from fsw_plant.contract.units import gust_to_si, stamp_ns
 from fsw_plant.contract.wire import VectorWriter, decode_stamp
 
@@ -45,11 +45,12 @@ class InjectorNode(Node):
         super().__init__(name, context=context, **kwargs)
         self.injection = injection
         self.dt_ns = round(dt * 1e9)
-        self._command_writer = VectorWriter(6, "base_link_frd")
-        self._gust_writer = VectorWriter(3, "base_link")
-        self._gust = self.create_publisher(Vector3Stamped, "/fsw/gust", DATA_QOS)
-        self._command = self.create_publisher(TwistStamped, "/fsw/pitch_rate_command", DATA_QOS)
-        self.create_subscription(JointState, "/fsw/state", self._on_state, DATA_QOS, raw=True)
+        self._command_writer = VectorWriter(6, topics.COMMAND_FRAME)
+        self._gust_writer = VectorWriter(3, topics.GUST_FRAME)
+        qos = topics.DATA_QOS
+        self._gust = self.create_publisher(Vector3Stamped, topics.GUST, qos)
+        self._command = self.create_publisher(TwistStamped, topics.PITCH_RATE_COMMAND, qos)
+        self.create_subscription(JointState, topics.STATE, self._on_state, qos, raw=True)
 
     def _on_state(self, data: bytes) -> None:
         sec, nanosec = decode_stamp(data)

@@ -20,7 +20,6 @@ from __future__ import annotations
 import argparse
 import time
 
-import numpy as np
 import rclpy
 from rclpy.context import Context
 from rclpy.node import Node
@@ -32,8 +31,9 @@ from fsw_bringup_scripts.graph import GraphConfig, Probe
 from fsw_plant.contract.runtime import make_executor
 from fsw_plant.paper import SHARP_GUST_FT_S
 from fsw_plant.plant_node import PlantNode
-from fsw_sas.gain_sets import GainSet, design_gain_set
-from fsw_sas.sas_node import GAIN_PARAMETERS, SasNode
+from fsw_sas.control_law import GAIN_PARAMETERS, ControlLaw
+from fsw_sas.designs import design_law
+from fsw_sas.sas_node import SasNode
 from fsw_sas.scheduler_node import GainSchedulerNode
 
 
@@ -45,13 +45,8 @@ def _spin_until(executor, done, timeout: float, what: str) -> None:
         raise TimeoutError(f"timed out waiting for {what}")
 
 
-def _gains_of(sas: SasNode) -> GainSet:
-    v = {k: sas.get_parameter(k).value for k in GAIN_PARAMETERS}
-    m, p = len(v["gains.surfaces"]), len(v["gains.measurements"])
-    return GainSet(G_y=np.reshape(v["gains.G_y"], (m, p)), G_thetac=np.array(v["gains.G_thetac"]),
-                   feedthrough=np.reshape(v["gains.feedthrough"], (p, m)),
-                   surfaces=tuple(v["gains.surfaces"]), measurements=tuple(v["gains.measurements"]),
-                   description=v["gains.description"])
+def _law_of(sas: SasNode) -> ControlLaw:
+    return ControlLaw.from_parameters({k: sas.get_parameter(k).value for k in GAIN_PARAMETERS})
 
 
 def fly_with_reload(velocity_ft_s: float, duration: float, reload: bool, executor_kind: str,
@@ -63,7 +58,7 @@ def fly_with_reload(velocity_ft_s: float, duration: float, reload: bool, executo
     nodes: list[Node] = []
     try:
         config = GraphConfig(velocity_ft_s=velocity_ft_s, duration=duration,
-                             gains=design_gain_set(1000.0, flexible=flexible_design),
+                             law=design_law(1000.0, flexible=flexible_design),
                              initial_state=[0.0, SHARP_GUST_FT_S / velocity_ft_s,
                                             0.0, 0.0, 0.0, 0.0])
         sas = SasNode(context, parameter_overrides=config.sas_parameters())
@@ -86,11 +81,11 @@ def fly_with_reload(velocity_ft_s: float, duration: float, reload: bool, executo
         plant = PlantNode(context, parameter_overrides=config.plant_parameters())
         nodes.append(plant)
         executor.add_node(plant)
-        _spin_until(executor, lambda: plant.finished, 60.0, "the plant")
-        n = plant.k
+        _spin_until(executor, lambda: plant.protocol.finished, 60.0, "the plant")
+        n = plant.protocol.k
         _spin_until(executor, lambda: len(probe.states) > n and len(probe.surfaces) >= n, 5.0,
                     "the last samples")
-        return probe.recording(), _gains_of(sas), message
+        return probe.recording(), _law_of(sas), message
     finally:
         executor.shutdown(timeout_sec=2.0)
         for node in nodes:

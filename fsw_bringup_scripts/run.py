@@ -21,7 +21,7 @@ from fsw_bringup_scripts.injector import pulse
 from fsw_bringup_scripts.record import GRAPH_TOPICS, BagRecorder, open_writer
 from fsw_plant.contract.runtime import EXECUTORS, run
 from fsw_plant.contract.units import gust_to_si
-from fsw_sas.gain_sets import design_gain_set
+from fsw_sas.designs import design_law
 
 #: Wall time the recording process keeps spinning after the stop (last samples), s.
 DRAIN_S = 0.2
@@ -65,7 +65,7 @@ def config_from(args: argparse.Namespace, graph: list[str]) -> GraphConfig:
     return GraphConfig(
         velocity_ft_s=args.velocity, flexible=flexible, dt=args.dt, duration=args.duration,
         mode=args.mode, initial_state=x0 if args.alpha0 else [],
-        gains=design_gain_set(args.design_velocity, flexible=args.design == "flexible"),
+        law=design_law(args.design_velocity, flexible=args.design == "flexible"),
         injection=pulse(args.gust_pulse) if "injector" in graph else None,
         gust_parameters={"gust_type": "sharp" if args.gust_pulse else "none",
                          "gust_amplitude": gust_to_si(args.gust_pulse),

@@ -1,153 +1,60 @@
 """The gust node ``fsw_gust``: injects the vertical gust and the pilot's pitch-rate command.
 
-Publishes
-    ``/fsw/gust`` (geometry_msgs/Vector3Stamped): gust velocity in m/s, frame ``base_link``
-    (REP 103 FLU), only ``vector.z`` is used: the vertical gust, positive up (an updraft raises
-    the angle of attack); x and y are 0.
-    ``/fsw/pitch_rate_command`` (geometry_msgs/TwistStamped): frame ``base_link_frd``,
-    ``twist.angular.y`` = commanded pitch rate, rad/s, positive nose-up; the rest 0.
-    ``/diagnostics`` (diagnostic_msgs/DiagnosticArray) every ``diagnostics_period`` s (wall time).
+Publishes ``/fsw/gust`` (geometry_msgs/Vector3Stamped, m/s, frame ``base_link``, ``vector.z``
+= vertical gust, positive up; x and y are 0) and ``/fsw/pitch_rate_command``
+(geometry_msgs/TwistStamped, frame ``base_link_frd``, ``twist.angular.y`` = commanded pitch
+rate, rad/s, positive nose-up), and ``/diagnostics``.
 
-Lockstep (default): the plant is the clock master. For every accepted ``/fsw/state``
-(sensor_msgs/JointState) message, the node publishes exactly one gust and one command
-message, both stamped with that state's ``header.stamp`` and computed for that time
-(``fsw_gust.signals``). The output depends only on the parameters and the stamp, so a run is
-deterministic and the plant can wait for the samples of step k before it integrates.
-
-Bad input (``fsw_plant.contract.checks``): a state with NaN or infinite values, arrays that do not
-match ``name``, a non-normalized or negative stamp, a stamp more than ``past_tolerance`` s
-before the last accepted one, or more than ``future_horizon`` s after it (the first sample may
-carry any stamp, so a gust node can join a running plant), is rejected: nothing is published,
-the node's state is unchanged, the rejection is
-counted by kind and reported in ``/diagnostics`` (level WARN with the reason, in the first
-report after it). A repeat of the last accepted stamp is served again (same numbers).
+Lockstep (default): the plant is the clock master. For every accepted ``/fsw/state`` sample
+the node publishes exactly one gust and one command, both stamped with that state's stamp and
+computed for that time (``fsw_gust.signals``): the output depends only on the parameters and
+the stamp, so a run is reproducible and the plant can wait for the samples of step k.
+Stamps (``fsw_plant.contract.checks.StampTracker``): the first may be any valid stamp (the
+node can join a running plant); later ones more than ``past_tolerance`` s before the last
+accepted or more than ``future_horizon`` s after it are refused; a repeat of the last is
+served again (the same numbers). Malformed states (NaN/inf, arrays that do not match
+``name``) are refused; nothing is published for them, and they are counted by kind.
 
 Realtime (``realtime:=true``): the node uses ``/clock`` (``use_sim_time`` is switched on) and
 publishes one sample pair per ``dt`` of ROS time from a timer, stamped with the timer's time.
 
-Parameters are SI (see ``PARAMETERS``); bad values are rejected in the on-set callback with a
-reason. ``dt`` and ``realtime`` are read-only after start. The node exits with code 0 on SIGINT
-or SIGTERM.
+Parameters (SI): ``SPECS`` (``--help`` lists them); the signal parameters are checked together
+(``fsw_gust.signals.validate``) in the on-set callback.
 """
 
 from __future__ import annotations
 
-import signal
-import sys
-from dataclasses import MISSING, dataclass, fields, replace
-from types import FrameType
+from dataclasses import MISSING, fields
 
-import rclpy
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TwistStamped, Vector3Stamped
-from rcl_interfaces.msg import (
-    FloatingPointRange,
-    IntegerRange,
-    ParameterDescriptor,
-    SetParametersResult,
-)
 from rclpy.clock import Clock, ClockType
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.context import Context
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 
 from fsw_gust.gusts import DRYDEN_HIGH_ALTITUDE_LENGTH_FT
 from fsw_gust.signals import COMMAND_TYPES, GUST_TYPES, SignalConfig, SignalSource, validate
+from fsw_plant.contract import params, topics
 from fsw_plant.contract.checks import (
-    KINDS,
     NS_PER_S,
     Rejection,
+    RejectionLog,
     StampPolicy,
-    check_joint_state,
+    StampTracker,
+    check_joint_arrays,
     format_ns,
-    stamp_to_ns,
 )
+from fsw_plant.contract.diagnostics import diagnostic_array
+from fsw_plant.contract.params import ParamSpec
+from fsw_plant.contract.runtime import StopFlag, node_main
 from fsw_plant.contract.units import M_PER_FT, gust_to_si
 from fsw_plant.contract.wire import JointStateReader, VectorWriter, WireError
 from fsw_plant.paper import DESIGN_VELOCITY, SHARP_GUST_FT_S, STICK_VARIANCE
 from fsw_plant.parameters import load_parameters
 
 NODE_NAME = "fsw_gust"
-GUST_TOPIC = "/fsw/gust"
-COMMAND_TOPIC = "/fsw/pitch_rate_command"
-STATE_TOPIC = "/fsw/state"
-GUST_FRAME = "base_link"
-COMMAND_FRAME = "base_link_frd"
-#: Lockstep traffic: reliable, deep enough that no sample is dropped while the plant waits.
-LOCKSTEP_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-
-
-@dataclass(frozen=True)
-class ParameterSpec:
-    """One declared parameter: description, numeric range (lo, hi) or None, read-only flag."""
-
-    description: str
-    limits: tuple[float, float] | None = None
-    read_only: bool = False
-
-
-PARAMETERS: dict[str, ParameterSpec] = {
-    "gust_type": ParameterSpec(f"gust model: {', '.join(GUST_TYPES)}"),
-    "gust_amplitude": ParameterSpec(
-        "sharp pulse height / 1-cosine peak, m/s, positive up (paper: 8.73 ft/s = 2.661 m/s)",
-        (-100.0, 100.0),
-    ),
-    "gust_start": ParameterSpec("simulation time the gust starts, s", (0.0, 1.0e6)),
-    "pulse_width": ParameterSpec(
-        "width of the sharp gust's rectangular pulse, s (impulse area = amplitude * width)",
-        (1.0e-4, 10.0),
-    ),
-    "gust_length": ParameterSpec("total length L of the 1-cosine gust, m", (0.1, 1.0e5)),
-    "velocity": ParameterSpec(
-        "airspeed U for the 1-cosine and Dryden gusts, m/s", (1.0, 2000.0)
-    ),
-    "dryden_sigma": ParameterSpec("RMS vertical Dryden gust sigma_w, m/s", (0.0, 100.0)),
-    "dryden_length": ParameterSpec("Dryden vertical scale length L_w, m", (0.1, 1.0e5)),
-    "seed": ParameterSpec(
-        "seed of the Dryden (seed) and stick (seed + 1) noise", (0, 2**31 - 2)
-    ),
-    "stick_noise": ParameterSpec("add Gauss-Markov pilot stick noise to the command"),
-    "stick_variance": ParameterSpec(
-        "stationary variance V of the stick noise, (rad/s)^2", (0.0, 10.0)
-    ),
-    "stick_tau": ParameterSpec("correlation time tau_n of the stick noise, s", (1.0e-3, 100.0)),
-    "command_type": ParameterSpec(f"deterministic command: {', '.join(COMMAND_TYPES)}"),
-    "command_amplitude": ParameterSpec(
-        "step/doublet pitch-rate amplitude, rad/s, positive nose-up", (-10.0, 10.0)
-    ),
-    "command_start": ParameterSpec("simulation time the step/doublet starts, s", (0.0, 1.0e6)),
-    "doublet_width": ParameterSpec("duration of each half of the doublet, s", (1.0e-3, 100.0)),
-    "dt": ParameterSpec(
-        "simulation sample interval, s (sample k is time k dt)", (1.0e-4, 1.0), read_only=True
-    ),
-    "realtime": ParameterSpec(
-        "publish on a dt timer from /clock time instead of in lockstep with /fsw/state",
-        read_only=True,
-    ),
-    "diagnostics_period": ParameterSpec(
-        "period of /diagnostics, s (wall time)", (0.05, 60.0), read_only=True
-    ),
-    "past_tolerance": ParameterSpec(
-        "accept /fsw/state stamps up to this far before the last accepted one, s "
-        "(0: only a repeat of the last stamp)",
-        (0.0, 1.0e6),
-    ),
-    "future_horizon": ParameterSpec(
-        "reject /fsw/state stamps more than this far after the last accepted one, s (>= dt)",
-        (1.0e-4, 1.0e6),
-    ),
-}
-#: Defaults of the parameters that are not signal parameters (``SignalConfig``).
-NODE_DEFAULTS: dict[str, object] = {
-    "realtime": False,
-    "diagnostics_period": 1.0,
-    "past_tolerance": 0.0,
-    "future_horizon": 1.0,
-}
 
 
 def signal_defaults() -> dict[str, object]:
@@ -170,233 +77,174 @@ def default_config(**changes: object) -> SignalConfig:
     return SignalConfig(**{**signal_defaults(), **changes})
 
 
-def _descriptor(name: str, spec: ParameterSpec, default: object) -> ParameterDescriptor:
-    descriptor = ParameterDescriptor(
-        name=name, description=spec.description, read_only=spec.read_only
+def _specs() -> tuple[ParamSpec, ...]:
+    d = signal_defaults()
+    return (
+        ParamSpec("gust_type", d["gust_type"], "gust model", choices=GUST_TYPES),
+        ParamSpec("gust_amplitude", d["gust_amplitude"], "sharp pulse height / 1-cosine peak, "
+                  "positive up (paper: 8.73 ft/s = 2.661 m/s)", "m/s", -100.0, 100.0),
+        ParamSpec("gust_start", d["gust_start"], "simulation time the gust starts", "s",
+                  0.0, 1e6),
+        ParamSpec("pulse_width", d["pulse_width"], "width of the sharp gust's rectangular "
+                  "pulse (impulse area = amplitude * width)", "s", 1e-4, 10.0),
+        ParamSpec("gust_length", d["gust_length"], "total length L of the 1-cosine gust", "m",
+                  0.1, 1e5),
+        ParamSpec("velocity", d["velocity"], "airspeed U for the 1-cosine and Dryden gusts",
+                  "m/s", 1.0, 2000.0),
+        ParamSpec("dryden_sigma", d["dryden_sigma"], "RMS vertical Dryden gust sigma_w", "m/s",
+                  0.0, 100.0),
+        ParamSpec("dryden_length", d["dryden_length"], "Dryden vertical scale length L_w", "m",
+                  0.1, 1e5),
+        ParamSpec("seed", d["seed"], "seed of the Dryden (seed) and stick (seed + 1) noise",
+                  "", 0, 2**31 - 2),
+        ParamSpec("stick_noise", d["stick_noise"], "add the Gauss-Markov pilot stick noise to "
+                  "the command"),
+        ParamSpec("stick_variance", d["stick_variance"], "stationary variance V of the stick "
+                  "noise", "(rad/s)^2", 0.0, 10.0),
+        ParamSpec("stick_tau", d["stick_tau"], "correlation time tau_n of the stick noise "
+                  "(default: the fitted one)", "s", 1e-3, 100.0),
+        ParamSpec("command_type", d["command_type"], "deterministic command",
+                  choices=COMMAND_TYPES),
+        ParamSpec("command_amplitude", d["command_amplitude"], "step/doublet pitch-rate "
+                  "amplitude, positive nose-up", "rad/s", -10.0, 10.0),
+        ParamSpec("command_start", d["command_start"], "simulation time the step/doublet "
+                  "starts", "s", 0.0, 1e6),
+        ParamSpec("doublet_width", d["doublet_width"], "duration of each half of the doublet",
+                  "s", 1e-3, 100.0),
+        ParamSpec("dt", d["dt"], "simulation sample interval (sample k is time k dt)", "s",
+                  1e-4, 1.0, read_only=True),
+        ParamSpec("realtime", False, "publish on a dt timer from /clock time instead of in "
+                  "lockstep with /fsw/state", read_only=True),
+        ParamSpec("diagnostics_period", 1.0, "period of /diagnostics (wall time)", "s", 0.05,
+                  60.0, read_only=True),
+        ParamSpec("past_tolerance", 0.0, "accept /fsw/state stamps up to this far before the "
+                  "last accepted one (0: only a repeat of the last stamp)", "s", 0.0, 1e6),
+        ParamSpec("future_horizon", 1.0, "refuse /fsw/state stamps more than this after the "
+                  "last accepted one (>= dt)", "s", 1e-4, 1e6),
     )
-    if spec.limits is not None:
-        lo, hi = spec.limits
-        if isinstance(default, int) and not isinstance(default, bool):
-            descriptor.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=0)]
-        else:
-            descriptor.floating_point_range = [
-                FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)
-            ]
-    return descriptor
+
+
+SPECS = _specs()
+SIGNAL_FIELDS = SignalConfig.field_names()
 
 
 class GustNode(Node):
-    """Publishes gust and pitch-rate-command samples; see the module docstring for the contract."""
+    """Publishes gust and pitch-rate-command samples; see the module docstring."""
 
-    def __init__(self, **kwargs) -> None:
-        super().__init__(NODE_NAME, **kwargs)
-        defaults = {**signal_defaults(), **NODE_DEFAULTS}
-        for name, spec in PARAMETERS.items():
-            self.declare_parameter(name, defaults[name], _descriptor(name, spec, defaults[name]))
-        config = self._current_config()
-        problems = validate(config) + self._policy_problems({})
+    def __init__(self, context: Context | None = None, stop: StopFlag | None = None,
+                 name: str = NODE_NAME, **kwargs) -> None:
+        super().__init__(name, context=context, **kwargs)
+        params.declare(self, SPECS)
+        v = params.read_all(self, SPECS)
+        problems = self._together(v)
         if problems:
-            raise ValueError("invalid parameters: " + "; ".join(problems))
-        self._source = SignalSource(config)
-        self._policy = self._current_policy()
-        self._published = 0
-        self._rejected = 0
-        self._last_rejection = ""
-        self._last_ns: int | None = None
-        self._repeated_samples = 0
-        self._sample_rejections = dict.fromkeys(KINDS, 0)
-        self._rejected_since_report = 0
-        self._last_sample_rejection = ""
-
-        self._gust_writer = VectorWriter(3, GUST_FRAME)
-        self._command_writer = VectorWriter(6, COMMAND_FRAME)
+            raise ValueError(f"parameter {problems}")
+        self.source = SignalSource(self._config(v))
+        self.stamps = StampTracker(v["future_horizon"], v["past_tolerance"])
+        self.published = 0
+        self.refused_changes = 0
+        self.last_refusal = ""
+        self.rejections = RejectionLog((topics.STATE,))
+        self.add_on_set_parameters_callback(params.on_set(SPECS, self._together, self._refused))
+        self.add_post_set_parameters_callback(self._apply)
+        self._gust_writer = VectorWriter(3, topics.GUST_FRAME)
+        self._command_writer = VectorWriter(6, topics.COMMAND_FRAME)
         self._state_reader = JointStateReader()
-        self._gust_pub = self.create_publisher(Vector3Stamped, GUST_TOPIC, LOCKSTEP_QOS)
-        self._command_pub = self.create_publisher(TwistStamped, COMMAND_TOPIC, LOCKSTEP_QOS)
-        self._diagnostics_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.add_on_set_parameters_callback(self._check_parameters)
-        self.add_post_set_parameters_callback(self._apply_parameters)
-
-        self.realtime = bool(self.get_parameter("realtime").value)
+        qos = topics.DATA_QOS
+        self._gust_pub = self.create_publisher(Vector3Stamped, topics.GUST, qos)
+        self._command_pub = self.create_publisher(TwistStamped, topics.PITCH_RATE_COMMAND, qos)
+        self._diagnostics_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS,
+                                                      topics.DIAGNOSTICS_DEPTH)
+        self.realtime = v["realtime"]
         if self.realtime:
             self.set_parameters([Parameter("use_sim_time", Parameter.Type.BOOL, True)])
-            self._timer = self.create_timer(config.dt, self._on_timer)
+            self.create_timer(v["dt"], self._on_timer)
         else:
-            self._state_sub = self.create_subscription(
-                JointState, STATE_TOPIC, self._on_state, LOCKSTEP_QOS, raw=True
-            )
-        self._diagnostics_timer = self.create_timer(
-            float(self.get_parameter("diagnostics_period").value),
-            self._publish_diagnostics,
-            clock=Clock(clock_type=ClockType.STEADY_TIME),
-        )
+            self.create_subscription(JointState, topics.STATE, self._on_state, qos, raw=True)
+        self.create_timer(v["diagnostics_period"], self._publish_diagnostics,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
 
-    def _current_config(self) -> SignalConfig:
-        return SignalConfig(
-            **{name: self.get_parameter(name).value for name in SignalConfig.field_names()}
-        )
+    # -- parameters ------------------------------------------------------------------------
+    @staticmethod
+    def _config(v: dict[str, object]) -> SignalConfig:
+        return SignalConfig(**{name: v[name] for name in SIGNAL_FIELDS})
 
-    def _current_policy(self) -> StampPolicy:
-        return StampPolicy.from_seconds(
-            float(self.get_parameter("past_tolerance").value),
-            float(self.get_parameter("future_horizon").value),
-        )
+    def _together(self, changes: dict[str, object]) -> str:
+        """Rules across parameters after ``changes``: the signal configuration, and a future
+        horizon of at least one sample."""
+        v = {**params.read_all(self, SPECS), **changes}
+        problems = validate(self._config(v))
+        if v["future_horizon"] < v["dt"]:
+            problems.append(f"future_horizon {v['future_horizon']} s is shorter than one "
+                            f"sample dt {v['dt']} s")
+        return "; ".join(problems)
 
-    def _policy_problems(self, changes: dict[str, object]) -> list[str]:
-        """What is wrong with the stamp policy after ``changes`` (name -> value)."""
-        def value(name: str) -> object:
-            return changes[name] if name in changes else self.get_parameter(name).value
+    def _refused(self, reason: str) -> None:
+        self.refused_changes += 1
+        self.last_refusal = reason
+        self.get_logger().warning(f"rejected parameter change: {reason}")
 
-        horizon, dt = value("future_horizon"), value("dt")
-        if horizon < dt:
-            return [f"future_horizon {horizon} s is shorter than one sample dt {dt} s"]
-        return []
+    def _apply(self, parameters: list[Parameter]) -> None:
+        v = params.read_all(self, SPECS)
+        if any(p.name in SIGNAL_FIELDS for p in parameters):
+            self.source = SignalSource(self._config(v))
+        self.stamps.policy = StampPolicy.from_seconds(v["past_tolerance"], v["future_horizon"])
 
-    def _check_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
-        names = SignalConfig.field_names()
-        changes = {p.name: p.value for p in parameters if p.name in names}
-        problems = validate(replace(self._current_config(), **changes))
-        problems += self._policy_problems({p.name: p.value for p in parameters})
-        if problems:
-            self._rejected += 1
-            self._last_rejection = "; ".join(problems)
-            self.get_logger().warning(f"rejected parameter change: {self._last_rejection}")
-            return SetParametersResult(successful=False, reason=self._last_rejection)
-        return SetParametersResult(successful=True)
-
-    def _apply_parameters(self, parameters: list[Parameter]) -> None:
-        if any(p.name in SignalConfig.field_names() for p in parameters):
-            self._source = SignalSource(self._current_config())
-        if any(p.name in ("past_tolerance", "future_horizon") for p in parameters):
-            self._policy = self._current_policy()
-
+    # -- samples ---------------------------------------------------------------------------
     def _publish(self, t_ns: int) -> None:
-        gust, command = self._source.sample(t_ns * 1e-9)
+        gust, command = self.source.sample(t_ns * 1e-9)
         sec, nanosec = divmod(t_ns, NS_PER_S)
         self._gust_pub.publish(self._gust_writer.encode(sec, nanosec, (0.0, 0.0, gust)))
         self._command_pub.publish(self._command_writer.encode(
             sec, nanosec, (0.0, 0.0, 0.0, 0.0, command, 0.0)))
-        self._published += 1
-        self._last_ns = t_ns
+        self.published += 1
 
     def _on_state(self, data: bytes) -> None:
-        # Before its first sample the node may be joining a plant that is already running, so
-        # any finite, non-negative first stamp is new (judged against a reference 1 ns before
-        # it), as in the SAS; every later stamp is judged against the last accepted one.
         try:
             state = self._state_reader.decode(data)
         except WireError as exc:
-            self._reject_sample(Rejection("malformed", str(exc)))
-            return
-        last = self._last_ns
-        if last is None:
-            first = stamp_to_ns(state.sec, state.nanosec)
-            last = None if isinstance(first, Rejection) or first == 0 else first - 1
-        verdict = check_joint_state(state, last, self._policy)
+            return self._reject(Rejection("malformed", str(exc)))
+        verdict = check_joint_arrays(state.name, state.position, state.velocity, state.effort) \
+            or self.stamps.accept(state.sec, state.nanosec)
         if isinstance(verdict, Rejection):
-            self._reject_sample(verdict)
-            return
-        t_ns, kind = verdict
-        if kind == "repeat":
-            self._repeated_samples += 1
-        self._publish(t_ns)
+            return self._reject(verdict)
+        self._publish(verdict)
+        return None
 
-    def _reject_sample(self, rejection: Rejection) -> None:
-        self._sample_rejections[rejection.kind] += 1
-        self._rejected_since_report += 1
-        self._last_sample_rejection = f"{rejection.kind}: {rejection.reason}"
-        self.get_logger().warning(
-            f"rejected /fsw/state sample: {self._last_sample_rejection}",
-            throttle_duration_sec=1.0,
-        )
+    def _reject(self, rejection: Rejection) -> None:
+        line = self.rejections.add(topics.STATE, rejection)
+        self.get_logger().warning(f"rejected {line}", throttle_duration_sec=1.0)
 
     def _on_timer(self) -> None:
         now = self.get_clock().now()
         if now.nanoseconds > 0:
             self._publish(now.nanoseconds)
 
-    @property
-    def rejected_samples(self) -> dict[str, int]:
-        """Rejected /fsw/state samples so far, by kind (``sample_checks.KINDS``)."""
-        return dict(self._sample_rejections)
-
-    def diagnostic_status(self) -> DiagnosticStatus:
-        """Current health: mode, signal types, samples published, rejected parameter changes
-        and rejected /fsw/state samples (WARN if any arrived since the last report)."""
-        c = self._source.config
-        level = DiagnosticStatus.OK
-        if self._rejected_since_report:
-            level = DiagnosticStatus.WARN
-            message = (
-                f"rejected {self._rejected_since_report} /fsw/state samples since the last "
-                f"report; last: {self._last_sample_rejection}"
-            )
-        elif self._published == 0:
-            level = DiagnosticStatus.WARN
-            message = "waiting for /clock" if self.realtime else "waiting for /fsw/state"
-        else:
-            message = f"{self._published} samples published"
-        last = "" if self._last_ns is None else format_ns(self._last_ns)
-        values = {
-            "mode": "realtime" if self.realtime else "lockstep",
-            "gust_type": c.gust_type,
-            "command_type": c.command_type,
-            "stick_noise": str(c.stick_noise),
-            "samples_published": str(self._published),
-            "last_sample_time_s": last,
-            "rejected_parameter_changes": str(self._rejected),
-            "last_rejection": self._last_rejection,
-            "repeated_samples": str(self._repeated_samples),
-            "rejected_samples": str(sum(self._sample_rejections.values())),
-            **{f"rejected_samples_{k}": str(n) for k, n in self._sample_rejections.items()},
-            "last_sample_rejection": self._last_sample_rejection,
-        }
-        return DiagnosticStatus(
-            level=level,
-            name=f"{NODE_NAME}: gust and command injection",
-            message=message,
-            hardware_id=NODE_NAME,
-            values=[KeyValue(key=k, value=v) for k, v in values.items()],
-        )
-
     def _publish_diagnostics(self) -> None:
-        array = DiagnosticArray()
-        array.header.stamp = self.get_clock().now().to_msg()
-        array.status = [self.diagnostic_status()]
-        self._diagnostics_pub.publish(array)
-        self._rejected_since_report = 0
+        level, message = "ok", f"{self.published} samples published"
+        if self.rejections.since_report:
+            level = "warn"
+            message = (f"rejected {self.rejections.since_report} samples since the last "
+                       f"report; last: {self.rejections.last}")
+        elif self.published == 0:
+            level = "warn"
+            message = "waiting for /clock" if self.realtime else f"waiting for {topics.STATE}"
+        self.rejections.reported()
+        c = self.source.config
+        last = "" if self.stamps.last_ns is None else format_ns(self.stamps.last_ns)
+        self._diagnostics_pub.publish(diagnostic_array(self, level, message, {
+            "mode": "realtime" if self.realtime else "lockstep", "gust_type": c.gust_type,
+            "command_type": c.command_type, "stick_noise": c.stick_noise,
+            "samples_published": self.published, "last_sample_time_s": last,
+            "rejected_parameter_changes": self.refused_changes,
+            "last_rejection": self.last_refusal, "repeated_samples": self.stamps.repeats,
+            **self.rejections.values()}))
 
 
 def main(args: list[str] | None = None) -> int:
-    """Run the gust node until SIGINT or SIGTERM; returns the process exit code."""
-    stop = False
-
-    def request_stop(signum: int, frame: FrameType | None) -> None:
-        nonlocal stop
-        stop = True
-
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    signal.signal(signal.SIGINT, request_stop)
-    signal.signal(signal.SIGTERM, request_stop)
-    executor = SingleThreadedExecutor()
-    node = None
-    try:
-        try:
-            node = GustNode()
-        except (ValueError, InvalidParameterValueException, InvalidParameterTypeException) as error:
-            print(f"fsw_gust: {error}", file=sys.stderr)
-            return 2
-        executor.add_node(node)
-        while not stop and rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
-    finally:
-        executor.shutdown(timeout_sec=1.0)
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-    return 0
+    """Entry point of ``ros2 run fsw_gust gust_node``."""
+    return node_main(lambda ctx, stop: GustNode(ctx, stop), NODE_NAME, "gust_node", SPECS, args)
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    raise SystemExit(main())

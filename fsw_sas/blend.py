@@ -1,9 +1,9 @@
 """Bumpless gain changes: blend from the old law to the new one over a set time.
 
-The gains in force at blend fraction s in [0, 1] are (1 - s) G_old + s G_new (both output
-gains and stick gains), with s rising linearly over the blend time. Before a blend starts, the
-frozen closed loop is checked at every fraction of a fine grid: a blend whose path passes
-through an unstable frozen loop is refused.
+The gains in force at blend fraction s in [0, 1] are (1 - s) G_old + s G_new (output gains,
+stick gains and feedthrough: ``ControlLaw.blend``), with s rising linearly over the blend time
+in sample time. Before a blend starts, the frozen continuous closed loop is checked at every
+fraction of a fine grid: a blend whose path passes through an unstable frozen loop is refused.
 """
 
 from __future__ import annotations
@@ -13,7 +13,8 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from fsw_sas.implementation import OutputFeedbackLaw, output_feedback_loop
+from fsw_sas.control_law import ControlLaw
+from fsw_sas.implementation import output_feedback_loop
 
 #: Fractions at which the frozen loop of a blend path is checked.
 CHECK_FRACTIONS = np.linspace(0.0, 1.0, 41)
@@ -21,17 +22,6 @@ CHECK_FRACTIONS = np.linspace(0.0, 1.0, 41)
 
 class BlendRefusedError(ValueError):
     """The blend path passes through an unstable frozen closed loop."""
-
-
-def blended_law(old: OutputFeedbackLaw, new: OutputFeedbackLaw, fraction: float
-                ) -> OutputFeedbackLaw:
-    """The law at blend fraction ``fraction`` (0 = old, 1 = new); surfaces/outputs must match."""
-    if old.surfaces != new.surfaces or old.outputs != new.outputs:
-        raise ValueError("cannot blend laws with different surfaces or measurements")
-    s = float(np.clip(fraction, 0.0, 1.0))
-    return OutputFeedbackLaw(G_y=(1.0 - s) * old.G_y + s * new.G_y,
-                             G_thetac=(1.0 - s) * old.G_thetac + s * new.G_thetac,
-                             surfaces=old.surfaces, outputs=old.outputs)
 
 
 def blend_fraction(elapsed: float, duration: float) -> float:
@@ -43,6 +33,8 @@ def blend_fraction(elapsed: float, duration: float) -> float:
 
 @dataclass(frozen=True)
 class BlendCheck:
+    """Largest real part of the frozen closed loop (1/s) at each checked fraction."""
+
     fractions: np.ndarray
     max_real: np.ndarray
 
@@ -51,16 +43,16 @@ class BlendCheck:
         return bool(np.all(self.max_real < 0.0))
 
 
-def check_blend(plant: control.StateSpace, old: OutputFeedbackLaw, new: OutputFeedbackLaw,
+def check_blend(plant: control.StateSpace, old: ControlLaw, new: ControlLaw,
                 fractions: np.ndarray = CHECK_FRACTIONS) -> BlendCheck:
     """Largest real part of the frozen closed loop (1/s) along the blend path on ``plant``."""
     worst = np.array([np.max(np.linalg.eigvals(
-        output_feedback_loop(plant, blended_law(old, new, s)).A).real) for s in fractions])
+        output_feedback_loop(plant, old.blend(new, s)).A).real) for s in fractions])
     return BlendCheck(np.asarray(fractions, dtype=float), worst)
 
 
-def require_stable_blend(plant: control.StateSpace, old: OutputFeedbackLaw,
-                         new: OutputFeedbackLaw) -> BlendCheck:
+def require_stable_blend(plant: control.StateSpace, old: ControlLaw,
+                         new: ControlLaw) -> BlendCheck:
     """``check_blend``, raising BlendRefusedError with the first unstable fraction."""
     check = check_blend(plant, old, new)
     if not check.stable:

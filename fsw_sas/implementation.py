@@ -14,27 +14,16 @@ u = G_y y + G_thetac,y theta_c with y = C x + D u (+ D_gust w) gives Eqs. (9)/(1
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import control
 import numpy as np
 
 from fsw_plant.model import DISTURBANCES, MEASUREMENTS
+from fsw_sas.control_law import ControlLaw
 from fsw_sas.synthesis import STICK_STATE, Design
 
 
 class ImplementationError(ValueError):
     """A law cannot be implemented on the given plant (singular C, missing names...)."""
-
-
-@dataclass(frozen=True)
-class OutputFeedbackLaw:
-    """u = G_y y + G_thetac theta_c on the measurements ``outputs`` (paper's sign)."""
-
-    G_y: np.ndarray
-    G_thetac: np.ndarray
-    surfaces: tuple[str, ...]
-    outputs: tuple[str, ...] = MEASUREMENTS
 
 
 def _columns(plant: control.StateSpace, surfaces: tuple[str, ...]) -> list[int]:
@@ -90,8 +79,10 @@ def output_feedback_gains(G_y: np.ndarray, G_thetac: np.ndarray, C: np.ndarray,
 
 
 def output_feedback_law(design: Design, plant: control.StateSpace,
-                        outputs: tuple[str, ...] = MEASUREMENTS) -> OutputFeedbackLaw:
-    """Eq. (8): output gains from the state gains with C, D of ``plant`` (the design model).
+                        outputs: tuple[str, ...] = MEASUREMENTS,
+                        description: str = "") -> ControlLaw:
+    """Eq. (8): output gains from the state gains with C, D of ``plant`` (the design model);
+    the law carries that D (its surface columns) as its feedthrough D_m.
 
     C (outputs x states) must be square and invertible: the rigid design model with
     y = (u0, n_z, theta, q), or the flexible one with all six outputs (u0, n_z, theta, q,
@@ -107,7 +98,7 @@ def output_feedback_law(design: Design, plant: control.StateSpace,
             f"C is {C.shape[0]}x{C.shape[1]}, not square: Eq. (8) needs C^-1; use one output "
             "per state (rigid model: the 4 measurements; flexible: all 6 outputs)")
     G_y, G_c = output_gains(design.G_x, design.G_thetac, C, D)
-    return OutputFeedbackLaw(G_y=G_y, G_thetac=G_c, surfaces=design.surfaces, outputs=outputs)
+    return ControlLaw(design.surfaces, tuple(outputs), G_y, G_c, D, description)
 
 
 def _closed_system(plant, surfaces, K_x, K_w, K_c, name):
@@ -141,9 +132,10 @@ def state_feedback_loop(plant: control.StateSpace, design: Design) -> control.St
                           design.G_thetac, "state_feedback")
 
 
-def output_feedback_loop(plant: control.StateSpace, law: OutputFeedbackLaw) -> control.StateSpace:
-    """Eqs. (9)/(12): the output-feedback law on ``plant`` (any velocity, rigid or flexible)."""
-    rows = _rows(plant, law.outputs)
+def output_feedback_loop(plant: control.StateSpace, law: ControlLaw) -> control.StateSpace:
+    """Eqs. (9)/(12): the continuous output-feedback law on ``plant`` (any velocity, rigid or
+    flexible; the law's D_m plays no part: the loop is solved with the plant's own D)."""
+    rows = _rows(plant, law.measurements)
     cols = _columns(plant, law.surfaces)
     w_cols = [plant.input_labels.index(d) for d in DISTURBANCES]
     C, Ds, Dw = plant.C[rows], plant.D[np.ix_(rows, cols)], plant.D[np.ix_(rows, w_cols)]

@@ -1,7 +1,9 @@
 """Offline references for the node graph, computed with the core only (no ROS).
 
-``sampled_loop`` is the graph's own recursion (fsw_sas.sampled_data) on the same model, gains
-and dt; ``continuous_initial`` and ``continuous_impulse`` are the continuous-time closed loop
+``fly`` / ``sampled_loop`` fly the graph's own loop offline: the same ``SampledPlant`` step the
+plant node uses and the same ``ControlLaw.command`` the SAS node uses, one after the other, so
+the graph equals this loop by construction (its tests check it over DDS to 1e-9).
+``continuous_initial`` and ``continuous_impulse`` are the continuous-time closed loop
 (Eqs. 9/12) the sampled loop converges to as dt -> 0; ``stick_rms`` the stationary RMS of
 the surfaces under the pilot's stick noise, sampled-data and continuous. All in the paper's
 units.
@@ -14,13 +16,25 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from fsw_plant.discrete import discretize
-from fsw_plant.model import INPUTS, linearize
+from fsw_plant.model import SURFACES, linearize
 from fsw_plant.paper import STICK_VARIANCE
-from fsw_sas.gain_sets import GainSet
-from fsw_sas.implementation import OutputFeedbackLaw, output_feedback_loop
+from fsw_plant.sampled_plant import SampledPlant
+from fsw_sas.control_law import ControlLaw
+from fsw_sas.implementation import output_feedback_loop
 from fsw_sas.rms import rms_activity, sampled_stick_rms
-from fsw_sas.sampled_data import SampledResponse, discrete_law, simulate
+
+
+@dataclass(frozen=True)
+class SampledResponse:
+    """Histories at t_k = k dt: states x_k (k = 0..N), measurements y_k and commands u_k
+    (k = 0..N-1); ``departed``: why the loop stopped before N steps ('' if it did not; then
+    the last command is the one that would have departed)."""
+
+    t: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    u: np.ndarray
+    departed: str = ""
 
 
 @dataclass(frozen=True)
@@ -33,66 +47,79 @@ class Reference:
     states: tuple[str, ...]
 
 
-def sampled_loop(velocity_ft_s: float, flexible: bool, gains: GainSet, dt: float, n_steps: int,
-                 x0: np.ndarray | None = None, gust_ft_s: np.ndarray | None = None,
+def fly(plant: SampledPlant, law: ControlLaw, gust_ft_s: np.ndarray,
+        theta_c: np.ndarray) -> SampledResponse:
+    """Fly ``plant`` with ``law`` for N = len(theta_c) steps from its current state: gust
+    (ft/s, positive up) and theta_c (rad/s) per step; stops at a departure. The plant's
+    surfaces outside the law keep their held values."""
+    rows = [plant.outputs.index(y) for y in law.measurements]
+    columns = [SURFACES.index(s) for s in law.surfaces]
+    xs, ys, us = [plant.x], [], []
+    departed = ""
+    for k in range(len(theta_c)):
+        y = plant.measure()
+        surfaces = plant.held_surfaces()
+        u = law.command(y[rows], surfaces[columns], float(theta_c[k]))
+        surfaces[columns] = u
+        ys.append(y)
+        us.append(u)
+        departed = plant.step(surfaces, float(gust_ft_s[k])).departed
+        if departed:
+            break
+        xs.append(plant.x)
+    return SampledResponse(t=plant.dt * np.arange(len(xs)), x=np.array(xs), y=np.array(ys),
+                           u=np.array(us), departed=departed)
+
+
+def sampled_loop(velocity_ft_s: float, flexible: bool, law: ControlLaw, dt: float,
+                 n_steps: int, x0: np.ndarray | None = None,
+                 gust_ft_s: np.ndarray | None = None,
                  theta_c: np.ndarray | None = None) -> SampledResponse:
-    """The graph's sampled-data loop offline: gust (ft/s) and theta_c (rad/s) per step."""
-    plant = linearize(float(velocity_ft_s), flexible=flexible)
-    Ad, Bd = discretize(plant.A, plant.B, dt)
-    law = discrete_law(gains.G_y, gains.G_thetac, gains.feedthrough)
-    rows = [plant.output_labels.index(y) for y in gains.measurements]
-    cols = [plant.input_labels.index(s) for s in gains.surfaces]
-    disturbance = np.zeros((n_steps, len(INPUTS)))
-    if gust_ft_s is not None:
-        disturbance[:, INPUTS.index("gust")] = gust_ft_s
-    x0 = np.zeros(plant.nstates) if x0 is None else np.asarray(x0, dtype=float)
+    """The graph's sampled-data loop offline from x0 (default trim): gust (ft/s) and theta_c
+    (rad/s) per step (default zero)."""
+    plant = SampledPlant(velocity_ft_s, dt, flexible=flexible, x0=x0)
+    gust = np.zeros(n_steps) if gust_ft_s is None else np.asarray(gust_ft_s, dtype=float)
     stick = np.zeros(n_steps) if theta_c is None else np.asarray(theta_c, dtype=float)
-    return simulate(Ad, Bd, np.asarray(plant.C), np.asarray(plant.D), law, rows, cols, x0,
-                    disturbance, stick, dt)
+    return fly(plant, law, gust, stick)
 
 
-def _loop(velocity_ft_s: float, flexible: bool, gains: GainSet) -> control.StateSpace:
-    plant = linearize(float(velocity_ft_s), flexible=flexible)
-    law = OutputFeedbackLaw(G_y=gains.G_y, G_thetac=gains.G_thetac, surfaces=gains.surfaces,
-                            outputs=gains.measurements)
-    return output_feedback_loop(plant, law)
+def _loop(velocity_ft_s: float, flexible: bool, law: ControlLaw) -> control.StateSpace:
+    return output_feedback_loop(linearize(float(velocity_ft_s), flexible=flexible), law)
 
 
-def continuous_initial(velocity_ft_s: float, flexible: bool, gains: GainSet, t: np.ndarray,
+def continuous_initial(velocity_ft_s: float, flexible: bool, law: ControlLaw, t: np.ndarray,
                        x0: np.ndarray) -> Reference:
     """Continuous closed-loop response from x(0) = x0, no gust, no stick."""
-    loop = _loop(velocity_ft_s, flexible, gains)
+    loop = _loop(velocity_ft_s, flexible, law)
     response = control.initial_response(loop, T=t, X0=x0)
-    m = len(gains.surfaces)
+    m = len(law.surfaces)
     return Reference(t=np.asarray(t), x=np.asarray(response.states).T,
                      u=np.asarray(response.outputs)[-m:].T, states=tuple(loop.state_labels))
 
 
-def continuous_impulse(velocity_ft_s: float, flexible: bool, gains: GainSet, t: np.ndarray,
+def continuous_impulse(velocity_ft_s: float, flexible: bool, law: ControlLaw, t: np.ndarray,
                        area_ft: float) -> Reference:
     """Continuous closed-loop state response to a gust impulse of ``area_ft`` (ft/s x s)."""
-    loop = _loop(velocity_ft_s, flexible, gains)
+    loop = _loop(velocity_ft_s, flexible, law)
     x_jump = np.asarray(loop.B)[:, loop.input_labels.index("gust")] * area_ft
     response = control.initial_response(loop, T=t, X0=x_jump)
-    m = len(gains.surfaces)
+    m = len(law.surfaces)
     return Reference(t=np.asarray(t), x=np.asarray(response.states).T,
                      u=np.asarray(response.outputs)[-m:].T, states=tuple(loop.state_labels))
 
 
-def stick_rms(velocity_ft_s: float, flexible: bool, gains: GainSet, dt: float, *,
+def stick_rms(velocity_ft_s: float, flexible: bool, law: ControlLaw, dt: float, *,
               tau_n: float | None = None, variance: float = STICK_VARIANCE,
               ) -> tuple[dict[str, float], dict[str, float]]:
-    """Stationary RMS (rad) of each of ``gains.surfaces`` under the stick noise (tau_n s, None
+    """Stationary RMS (rad) of each of ``law.surfaces`` under the stick noise (tau_n s, None
     = the fitted value; variance (rad/s)^2): (sampled-data loop at ``dt`` s, continuous loop)."""
-    plant = linearize(float(velocity_ft_s), flexible=flexible)
-    Ad, Bd = discretize(plant.A, plant.B, dt)
-    rows = [plant.output_labels.index(y) for y in gains.measurements]
-    cols = [plant.input_labels.index(s) for s in gains.surfaces]
-    law = discrete_law(gains.G_y, gains.G_thetac, gains.feedthrough)
-    D = np.asarray(plant.D)
-    u_rms, _ = sampled_stick_rms(Ad, Bd[:, cols], np.asarray(plant.C)[rows],
-                                 D[np.ix_(rows, cols)], law, dt, tau_n=tau_n, variance=variance)
-    continuous = rms_activity(_loop(velocity_ft_s, flexible, gains), tau_n=tau_n,
+    plant = SampledPlant(velocity_ft_s, dt, flexible=flexible)
+    rows = [plant.outputs.index(y) for y in law.measurements]
+    cols = [SURFACES.index(s) for s in law.surfaces]
+    u_rms, _ = sampled_stick_rms(plant.Ad, plant.Bd[:, cols], plant.C[rows],
+                                 plant.D[np.ix_(rows, cols)], law, dt, tau_n=tau_n,
+                                 variance=variance)
+    continuous = rms_activity(_loop(velocity_ft_s, flexible, law), tau_n=tau_n,
                               variance=variance)
-    return (dict(zip(gains.surfaces, u_rms.tolist(), strict=True)),
-            {s: continuous[s] for s in gains.surfaces})
+    return (dict(zip(law.surfaces, u_rms.tolist(), strict=True)),
+            {s: continuous[s] for s in law.surfaces})

@@ -11,10 +11,11 @@ and the stationary covariance P solves A_a P + P A_a^T + G W G^T = 0. The RMS of
 y = C_a x_a (C_a = [C_cl, d_c]) is sqrt(diag(C_a P C_a^T)).
 
 ``sampled_stick_rms`` is the same for the sampled-data loop of the node graph
-(fsw_sas.sampled_data: y_k = C x_k + D u_{k-1}, u_k = K_y y_k + K_u u_{k-1} + K_c theta_c,k,
-x_{k+1} = Ad x_k + Bu u_k) with the exactly sampled stick theta_c,k+1 = a theta_c,k + e_k,
-a = exp(-dt/tau_n), var(e) = V (1 - a^2): on z_k = (x_k, u_{k-1}, theta_c,k) the loop is
-z_{k+1} = F z_k + g e_k and the stationary covariance solves P = F P F^T + g g^T var(e).
+(fsw_plant.sampled_plant and fsw_sas.control_law: y_k = C x_k + D u_{k-1},
+u_k = K_y y_k + K_u u_{k-1} + K_c theta_c,k, x_{k+1} = Ad x_k + Bu u_k) with the exactly
+sampled stick theta_c,k+1 = a theta_c,k + e_k, a = exp(-dt/tau_n), var(e) = V (1 - a^2):
+on z_k = (x_k, u_{k-1}, theta_c,k) the loop is z_{k+1} = F z_k + g e_k and the stationary
+covariance solves P = F P F^T + g g^T var(e).
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ import scipy.linalg
 
 from fsw_plant.paper import STICK_VARIANCE
 from fsw_plant.parameters import load_parameters
-from fsw_sas.sampled_data import DiscreteLaw
+from fsw_sas.control_law import ControlLaw
 from fsw_sas.synthesis import STICK_STATE
 
 
@@ -82,7 +83,7 @@ def rms_activity(loop: control.StateSpace, *, tau_n: float | None = None,
 
 
 def sampled_stick_rms(Ad: np.ndarray, Bu: np.ndarray, C: np.ndarray, Du: np.ndarray,
-                      law: DiscreteLaw, dt: float, *, tau_n: float | None = None,
+                      law: ControlLaw, dt: float, *, tau_n: float | None = None,
                       variance: float = STICK_VARIANCE) -> tuple[np.ndarray, np.ndarray]:
     """Stationary RMS of the surface commands u_k (rad) and of the states x_k (paper's units)
     of the sampled-data loop under the exactly sampled stick noise (see the module doc).

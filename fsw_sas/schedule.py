@@ -19,7 +19,8 @@ import numpy as np
 
 from fsw_plant.model import MEASUREMENTS, SURFACES, linearize, linearize_batch, output_names
 from fsw_plant.parameters import load_parameters
-from fsw_sas.implementation import OutputFeedbackLaw, output_feedback_law, output_gains
+from fsw_sas.control_law import ControlLaw
+from fsw_sas.implementation import output_feedback_law, output_gains
 from fsw_sas.riccati import RiccatiError, care_batch
 from fsw_sas.synthesis import (
     SynthesisError,
@@ -56,8 +57,9 @@ class GainSchedule:
     tau_n: float
     flexible: bool = False
 
-    def law(self, velocity: float) -> OutputFeedbackLaw:
-        """The law at ``velocity`` ft/s, linearly interpolated between grid points."""
+    def law(self, velocity: float, description: str = "") -> ControlLaw:
+        """The law at ``velocity`` ft/s, linearly interpolated between grid points, with the
+        surface feedthrough of the design model at ``velocity`` (ValueError off the grid)."""
         v = self.velocities
         if not v[0] <= velocity <= v[-1]:
             raise ValueError(
@@ -66,8 +68,11 @@ class GainSchedule:
         w = (velocity - v[k]) / (v[k + 1] - v[k])
         G_y = (1.0 - w) * self.G_y[k] + w * self.G_y[k + 1]
         G_c = (1.0 - w) * self.G_thetac[k] + w * self.G_thetac[k + 1]
-        return OutputFeedbackLaw(G_y=G_y, G_thetac=G_c, surfaces=self.surfaces,
-                                 outputs=self.outputs)
+        plant = linearize(float(velocity), flexible=self.flexible)
+        rows = [plant.output_labels.index(y) for y in self.outputs]
+        cols = [plant.input_labels.index(s) for s in self.surfaces]
+        return ControlLaw(self.surfaces, self.outputs, G_y, G_c,
+                          np.asarray(plant.D)[np.ix_(rows, cols)], description)
 
     def save(self, path: str | Path) -> None:
         """Write the schedule as JSON (read back with ``GainSchedule.load``)."""

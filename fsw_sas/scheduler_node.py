@@ -26,57 +26,65 @@ line naming the file and field.
 
 from __future__ import annotations
 
-import math
+from functools import lru_cache
 
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rcl_interfaces.srv import GetParameters, SetParametersAtomically
 from rclpy.context import Context
 from rclpy.node import Node
 from rclpy.parameter import Parameter, parameter_value_to_python
 from std_srvs.srv import Trigger
 
-from fsw_plant.contract.runtime import StopFlag, make_executor
+from fsw_plant.contract import params, topics
+from fsw_plant.contract.params import ParamSpec
+from fsw_plant.contract.runtime import StopFlag, make_executor, node_main
 from fsw_plant.model import VELOCITY_RANGE
 from fsw_plant.parameters import load_parameters
-from fsw_sas.gain_sets import scheduled_gain_set
+from fsw_sas.designs import scheduled_law
 from fsw_sas.schedule import GainSchedule, synthesize_schedule
 from fsw_sas.synthesis import SynthesisError
 
+NODE_NAME = "fsw_gain_scheduler"
 SERVICE_TIMEOUT_S = 5.0
+WEIGHTS = ("rho", "gamma", "beta", "tau_n")
+
+
+@lru_cache(maxsize=1)
+def specs() -> tuple[ParamSpec, ...]:
+    """The scheduler's parameters (tau_n defaults to the fitted stick time constant)."""
+    later = "; a change is synthesized at the next reload"
+    return (
+        ParamSpec("velocity_ft_s", 1000.0, "schedule velocity (within the model's envelope)",
+                  "ft/s", *VELOCITY_RANGE),
+        ParamSpec("follow", False, "use the plant's velocity_ft_s parameter instead of "
+                  "velocity_ft_s"),
+        ParamSpec("grid_ft_s", [600.0 + 100.0 * i for i in range(15)], "velocity grid of the "
+                  "synthesized schedule", "ft/s", 1.0, 1e5, read_only=True),
+        ParamSpec("flexible_design", False, "design on the flexible model, flown through six "
+                  "outputs", read_only=True),
+        ParamSpec("rho", 25.0, "control weight rho" + later, above=0.0),
+        ParamSpec("gamma", 0.0, "flaperon weight gamma" + later, low=0.0),
+        ParamSpec("beta", 1.0, "canard weight beta" + later, low=0.0),
+        ParamSpec("tau_n", load_parameters().stick_time_constant, "stick Gauss-Markov time "
+                  "constant (default: fitted)" + later, "s", above=0.0),
+        ParamSpec("schedule_file", "", "JSON schedule to load instead of synthesizing",
+                  read_only=True),
+        ParamSpec("save_file", "", "write the schedule held to this JSON file at start-up",
+                  read_only=True),
+        ParamSpec("sas_node", "fsw_sas", "SAS node name"),
+        ParamSpec("plant_node", "fsw_plant", "plant node name"),
+    )
 
 
 class GainSchedulerNode(Node):
     """Holds a GainSchedule and pushes its gains into the SAS on /fsw_gain_scheduler/reload."""
 
     def __init__(self, context: Context | None = None, stop: StopFlag | None = None,
-                 name: str = "fsw_gain_scheduler", local_nodes: dict[str, Node] | None = None,
+                 name: str = NODE_NAME, local_nodes: dict[str, Node] | None = None,
                  **kwargs) -> None:
         super().__init__(name, context=context, **kwargs)
         self._local = local_nodes or {}
-        d = ParameterDescriptor
-        self.declare_parameter("velocity_ft_s", 1000.0, d(description="schedule velocity, ft/s"))
-        self.declare_parameter("follow", False, d(
-            description="use the plant's velocity_ft_s parameter instead of velocity_ft_s"))
-        self.declare_parameter("grid_ft_s", [600.0 + 100.0 * i for i in range(15)], d(
-            description="velocity grid of the synthesized schedule, ft/s", read_only=True))
-        self.declare_parameter("flexible_design", False, d(
-            description="design on the flexible model, flown through six outputs",
-            read_only=True))
-        for key, value, text in (("rho", 25.0, "control weight rho"),
-                                 ("gamma", 0.0, "flaperon weight gamma"),
-                                 ("beta", 1.0, "canard weight beta"),
-                                 ("tau_n", load_parameters().stick_time_constant,
-                                  "stick Gauss-Markov time constant (default: fitted), s")):
-            self.declare_parameter(key, value, d(description=text + "; a change is synthesized "
-                                                 "at the next reload"))
-        self.declare_parameter("schedule_file", "", d(
-            description="JSON schedule to load instead of synthesizing", read_only=True))
-        self.declare_parameter("save_file", "", d(
-            description="write the schedule held to this JSON file at start-up",
-            read_only=True))
-        self.declare_parameter("sas_node", "fsw_sas", d(description="SAS node name"))
-        self.declare_parameter("plant_node", "fsw_plant", d(description="plant node name"))
+        params.declare(self, specs())
         self.schedule: GainSchedule | None = None
         self.schedule_error = ""
         self.source = ""
@@ -89,7 +97,7 @@ class GainSchedulerNode(Node):
             except (SynthesisError, ValueError) as err:
                 self.schedule_error = f"no schedule: {err}"
                 self.get_logger().error(self.schedule_error)
-        self.add_on_set_parameters_callback(self._validate)
+        self.add_on_set_parameters_callback(params.on_set(specs(), self._together, self._refused))
         self.add_post_set_parameters_callback(self._changed)
         save = self.get_parameter("save_file").value
         if save and self.schedule is not None:
@@ -97,7 +105,7 @@ class GainSchedulerNode(Node):
         self._helper = Node(f"{name}_client", context=self.context)
         self._helper_executor = make_executor("single", self.context)
         self._helper_executor.add_node(self._helper)
-        self.create_service(Trigger, f"/{name}/reload", self._on_reload)
+        self.create_service(Trigger, f"/{name}/{topics.RELOAD_SERVICE}", self._on_reload)
 
     def _make_schedule(self) -> GainSchedule:
         p = self.get_parameter
@@ -106,26 +114,23 @@ class GainSchedulerNode(Node):
             self.source = f"schedule {path}"
             return GainSchedule.load(path)
         grid = np.asarray(p("grid_ft_s").value, dtype=float)
-        weights = {k: float(p(k).value) for k in ("rho", "gamma", "beta", "tau_n")}
+        weights = {k: float(p(k).value) for k in WEIGHTS}
         flexible = bool(p("flexible_design").value)
         self.source = "flexible schedule" if flexible else "rigid schedule"
         return synthesize_schedule(grid, flexible=flexible, **weights)
 
-    def _validate(self, params: list[Parameter]) -> SetParametersResult:
-        for param in params:
-            reason = _parameter_problem(param.name, param.value)
-            if reason:
-                self.get_logger().warning(f"rejected parameter: {reason}")
-                return SetParametersResult(successful=False, reason=reason)
-        values = {k: self.get_parameter(k).value for k in ("gamma", "beta")}
-        values.update({p.name: p.value for p in params if p.name in values})
-        if values["gamma"] == 0.0 and values["beta"] == 0.0:
-            return SetParametersResult(successful=False,
-                                       reason="gamma and beta must not both be 0 (no surface)")
-        return SetParametersResult(successful=True)
+    def _refused(self, reason: str) -> None:
+        self.get_logger().warning(f"rejected parameter change: {reason}")
 
-    def _changed(self, params: list[Parameter]) -> None:
-        if any(p.name in ("rho", "gamma", "beta", "tau_n") for p in params):
+    def _together(self, changes: dict[str, object]) -> str:
+        values = {k: float(self.get_parameter(k).value) for k in ("gamma", "beta")}
+        values.update({k: v for k, v in changes.items() if k in values})
+        if values["gamma"] == 0.0 and values["beta"] == 0.0:
+            return "gamma and beta must not both be 0 (no surface)"
+        return ""
+
+    def _changed(self, parameters: list[Parameter]) -> None:
+        if any(p.name in WEIGHTS for p in parameters):
             self._stale = True
 
     def _current_schedule(self) -> GainSchedule:
@@ -161,14 +166,14 @@ class GainSchedulerNode(Node):
         return float(parameter_value_to_python(reply.values[0]))
 
     def _push(self, values: dict[str, object]) -> tuple[bool, str]:
-        params = [Parameter(k, value=v) for k, v in values.items()]
+        parameters = params.overrides(values)
         sas = self.get_parameter("sas_node").value
         if sas in self._local:
-            result = self._local[sas].set_parameters_atomically(params)
+            result = self._local[sas].set_parameters_atomically(parameters)
         else:
             reply = self._call(SetParametersAtomically, sas, "set_parameters_atomically",
                                SetParametersAtomically.Request(
-                                   parameters=[p.to_parameter_msg() for p in params]))
+                                   parameters=[p.to_parameter_msg() for p in parameters]))
             result = reply.result
         return result.successful, result.reason
 
@@ -176,14 +181,14 @@ class GainSchedulerNode(Node):
         try:
             schedule = self._current_schedule()
             velocity = self._velocity()
-            gains = scheduled_gain_set(schedule, velocity, self.source)
-            ok, reason = self._push({**gains.parameters(), "velocity_ft_s": float(velocity)})
+            law = scheduled_law(schedule, velocity, self.source)
+            ok, reason = self._push({**law.parameters(), "velocity_ft_s": float(velocity)})
         except (ValueError, SynthesisError, TimeoutError, np.linalg.LinAlgError) as err:
             response.success, response.message = False, str(err)
         else:
             response.success = ok
-            response.message = (gains.description if ok
-                                else f"SAS rejected {gains.description}: {reason}")
+            response.message = (law.description if ok
+                                else f"SAS rejected {law.description}: {reason}")
         if response.success:
             self.get_logger().info(f"reload: {response.message}")
         else:
@@ -196,24 +201,10 @@ class GainSchedulerNode(Node):
         super().destroy_node()
 
 
-def _parameter_problem(name: str, value: object) -> str:
-    """Why ``value`` is not acceptable for the scheduler parameter ``name`` ('' if it is)."""
-    number = isinstance(value, float) and math.isfinite(value)
-    if name == "velocity_ft_s" and not (number and VELOCITY_RANGE[0] <= value
-                                        <= VELOCITY_RANGE[1]):
-        return (f"velocity_ft_s must be a float in the model's envelope [{VELOCITY_RANGE[0]:g}, "
-                f"{VELOCITY_RANGE[1]:g}] ft/s, got {value!r}")
-    if name in ("rho", "tau_n") and not (number and value > 0.0):
-        return f"{name} must be a finite float > 0, got {value!r}"
-    if name in ("gamma", "beta") and not (number and value >= 0.0):
-        return f"{name} must be a finite float >= 0, got {value!r}"
-    return ""
-
-
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``ros2 run fsw_sas gain_scheduler``."""
-    from fsw_plant.contract.runtime import run
-    return run([lambda ctx, stop: GainSchedulerNode(ctx, stop)], args=args)
+    return node_main(lambda ctx, stop: GainSchedulerNode(ctx, stop), NODE_NAME, "gain_scheduler",
+                     specs(), args)
 
 
 if __name__ == "__main__":

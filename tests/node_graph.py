@@ -18,7 +18,7 @@ from sensor_msgs.msg import JointState
 
 from fsw_plant.contract.units import from_si, gust_to_si
 from fsw_plant.plant_node import PlantNode
-from fsw_sas.gain_sets import design_gain_set
+from fsw_sas.designs import design_law
 from fsw_sas.offline import sampled_loop
 from fsw_sas.sas_node import SasNode
 
@@ -27,7 +27,7 @@ DT = 0.001
 DT_NS = 1_000_000
 VELOCITY = 1000.0
 X0 = [0.0, 8.73 / VELOCITY, 0.0, 0.0, 0.0, 0.0]
-GAINS = design_gain_set(VELOCITY, flexible=True)
+GAINS = design_law(VELOCITY, flexible=True)
 
 
 def gust_ft_s(k: int) -> float:
@@ -86,7 +86,7 @@ class PacedGraph:
 
     def _on_surfaces(self, msg: JointState) -> None:
         """Record the SAS's answers (the test's own bad surfaces have other shapes)."""
-        if list(msg.name) == list(self.sas.surfaces) and len(msg.position) == len(msg.name):
+        if list(msg.name) == list(self.sas.protocol.law.surfaces) and len(msg.position) == len(msg.name):
             self.surfaces.setdefault(stamp_of(msg), from_si(msg.name, msg.position))
 
     @property

@@ -131,7 +131,7 @@ def test_gust_node_runs_publishes_and_exits_cleanly(ros_context, gust_process, s
 
 @pytest.mark.parametrize(
     ("param", "message"),
-    [("gust_type:=bogus", "gust_type 'bogus' is not one of"), ("dt:=5.0", "dt")],
+    [("gust_type:=bogus", "gust_type must be one of"), ("dt:=5.0", "dt")],
 )
 def test_gust_node_bad_parameter_exits_with_one_line_error(gust_process, param, message):
     proc = gust_process(param)

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from fsw_plant.discrete import discretize
 from fsw_plant.model import linearize, linearize_batch
+from fsw_plant.sampled_plant import discretize
 from fsw_sas.eigen import MODE_LABELS, damp, eigen_table, format_table, label_modes
 from fsw_sas.implementation import output_feedback_law, output_feedback_loop, state_feedback_loop
 from fsw_sas.locus import track_branches, velocity_locus

@@ -23,7 +23,7 @@ from fsw_bringup_scripts.graph_bag import read_samples, run_recorded
 from fsw_bringup_scripts.record import GRAPH_TOPICS
 from fsw_gust.stick import stick_noise
 from fsw_plant.contract.units import gust_to_si
-from fsw_sas.gain_sets import design_gain_set
+from fsw_sas.designs import design_law
 from fsw_sas.offline import sampled_loop
 
 DT = 0.001
@@ -36,11 +36,11 @@ def fly(bag: Path) -> tuple[dict[str, int], int, int]:
     """One recorded run; returns the recorder's counts, the plant's steps and timeouts."""
     config = GraphConfig(
         velocity_ft_s=1000.0, flexible=True, dt=DT, duration=STEPS * DT,
-        gains=design_gain_set(1000.0, flexible=True), gust_parameters={
+        law=design_law(1000.0, flexible=True), gust_parameters={
             "gust_type": "dryden", "dryden_sigma": gust_to_si(3.0), "seed": SEED,
             "stick_noise": True, "dt": DT})
     _, counts, made = run_recorded(config, ("plant", "sas", "gust"), bag, wall_timeout=60.0)
-    return counts, made["plant"].k, made["plant"].timeouts
+    return counts, made["plant"].protocol.k, made["plant"].protocol.timeouts
 
 
 @pytest.fixture(scope="module")
@@ -87,7 +87,7 @@ def test_every_sample_recorded_once_with_exact_stamps(bags):
     # gust node's stick sequence (seed + 1) reproduces the recorded states.
     np.testing.assert_array_equal(samples.theta_c,
                                   stick_noise(STEPS + 1, DT, **STICK, seed=SEED + 1))
-    ref = sampled_loop(1000.0, True, design_gain_set(1000.0, flexible=True), DT, STEPS,
+    ref = sampled_loop(1000.0, True, design_law(1000.0, flexible=True), DT, STEPS,
                        gust_ft_s=samples.gust_ft_s[:STEPS], theta_c=samples.theta_c[:STEPS])
     assert np.max(np.abs(samples.x - ref.x)) / np.max(np.abs(ref.x)) < 1e-9
 

@@ -32,7 +32,7 @@ from test_ament_index import EXECUTABLES, resolve_executable
 
 from fsw_gust.stick import stick_noise
 from fsw_plant.contract.units import from_si
-from fsw_sas.gain_sets import design_gain_set
+from fsw_sas.designs import design_law
 from fsw_sas.offline import sampled_loop
 
 DT_NS = 1_000_000
@@ -135,6 +135,6 @@ def test_default_executables_fly_the_closed_loop(ros_context):
         f"the state does not move; last diagnostics: {last_status}")
     # The design point under the gust node's default stick sequence (its seed 0 + 1).
     n = int(k[-1])
-    ref = sampled_loop(1000.0, True, design_gain_set(1000.0), 0.001, n,
+    ref = sampled_loop(1000.0, True, design_law(1000.0), 0.001, n,
                        theta_c=stick_noise(n, 0.001, **STICK, seed=1))
     assert np.max(np.abs(x - ref.x[k])) / np.max(np.abs(ref.x)) < 1e-9

@@ -23,7 +23,7 @@ from ros_helpers import child_processes
 from fsw_bringup_scripts.bag_tools import bag_info
 from fsw_bringup_scripts.graph_bag import read_samples
 from fsw_gust.stick import stick_noise
-from fsw_sas.gain_sets import design_gain_set
+from fsw_sas.designs import design_law
 from fsw_sas.offline import sampled_loop
 
 OTHER_DOMAIN = 201 + os.getpid() % 32
@@ -43,7 +43,7 @@ def test_two_graphs_on_two_domains_each_match_their_own_reference(ros_domain, tm
         for domain, proc in procs.items():
             _, err = proc.communicate(timeout=60)
             assert proc.returncode == 0, (domain, err[-2000:])
-    gains = design_gain_set(1000.0, flexible=True)
+    gains = design_law(1000.0, flexible=True)
     spans = []
     thetas = []
     for domain, seed in runs.items():

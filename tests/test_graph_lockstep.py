@@ -14,7 +14,7 @@ from fsw_bringup_scripts.injector import pulse
 from fsw_plant.contract.runtime import make_executor
 from fsw_plant.contract.units import gust_to_si
 from fsw_plant.plant_node import PlantNode
-from fsw_sas.gain_sets import design_gain_set
+from fsw_sas.designs import design_law
 from fsw_sas.offline import continuous_impulse, continuous_initial, sampled_loop
 
 DT = 0.001
@@ -24,7 +24,7 @@ GUST_FT_S = 8.73
 
 @pytest.fixture(scope="module")
 def flexible_gains():
-    return design_gain_set(1000.0, flexible=True)
+    return design_law(1000.0, flexible=True)
 
 
 def _relative(a: np.ndarray, b: np.ndarray) -> float:
@@ -33,7 +33,7 @@ def _relative(a: np.ndarray, b: np.ndarray) -> float:
 
 def _gust_config(gains, executor: str) -> GraphConfig:
     return GraphConfig(velocity_ft_s=1000.0, flexible=True, dt=DT, duration=DURATION,
-                       gains=gains, injection=pulse(GUST_FT_S), executor=executor)
+                       law=gains, injection=pulse(GUST_FT_S), executor=executor)
 
 
 @pytest.mark.parametrize("executor", ["events", "single"])
@@ -52,13 +52,13 @@ def test_gust_pulse_matches_offline_sampled_loop(ros_context, flexible_gains, ex
               f"x {_relative(rec.x, ref.x):.1e}, u {_relative(rec.u[:n], ref.u):.1e}")
     assert _relative(rec.x, ref.x) < 1e-9
     assert _relative(rec.u[:n], ref.u) < 1e-9
-    assert nodes["plant"].timeouts == 0
+    assert nodes["plant"].protocol.timeouts == 0
 
 
 def test_gust_node_pulse_matches_offline_sampled_loop(ros_context, flexible_gains):
     """fsw_gust's node (sharp gust, pulse width dt) in place of the stand-in injector."""
     config = GraphConfig(velocity_ft_s=1000.0, flexible=True, dt=DT, duration=DURATION,
-                         gains=flexible_gains, gust_parameters={
+                         law=flexible_gains, gust_parameters={
                              "gust_type": "sharp", "gust_amplitude": gust_to_si(GUST_FT_S),
                              "pulse_width": DT, "dt": DT,
                              "stick_noise": False})
@@ -68,13 +68,13 @@ def test_gust_node_pulse_matches_offline_sampled_loop(ros_context, flexible_gain
     gust[0] = GUST_FT_S
     ref = sampled_loop(1000.0, True, flexible_gains, DT, n, gust_ft_s=gust)
     assert _relative(rec.x, ref.x) < 1e-9
-    assert nodes["plant"].timeouts == 0
+    assert nodes["plant"].protocol.timeouts == 0
 
 
 def test_initial_condition_converges_to_continuous(ros_context, flexible_gains, capfd):
     x0 = [0.0, GUST_FT_S / 1000.0, 0.0, 0.0, 0.0, 0.0]
     config = GraphConfig(flexible=True, dt=DT, duration=DURATION, initial_state=x0,
-                         gains=flexible_gains)
+                         law=flexible_gains)
     rec, _ = run_lockstep(config, context=ros_context)
     ref = continuous_initial(1000.0, True, flexible_gains, rec.t, np.array(x0))
     errors = {name: _relative(rec.x[:, i], ref.x[:, i]) for i, name in enumerate(rec.states)}
@@ -92,7 +92,7 @@ def test_gust_impulse_converges_to_continuous(ros_context, flexible_gains):
     initial-condition test above holds 1 % at 1 ms: no feedthrough of a disturbance there.)"""
     dt = 1e-4
     config = GraphConfig(velocity_ft_s=1000.0, flexible=True, dt=dt, duration=0.5,
-                         gains=flexible_gains, injection=pulse(GUST_FT_S), executor="events")
+                         law=flexible_gains, injection=pulse(GUST_FT_S), executor="events")
     rec, _ = run_lockstep(config, ("plant", "sas", "injector"), context=ros_context)
     ref = continuous_impulse(1000.0, True, flexible_gains, rec.t, GUST_FT_S * dt)
     for name in rec.states:
@@ -127,11 +127,11 @@ def test_lockstep_timeout_reported_without_sas(ros_context):
     executor.add_node(plant)
     try:
         deadline = time.monotonic() + 5.0
-        while not plant.started and time.monotonic() < deadline:
+        while not plant.protocol.started and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
-        assert plant.started
+        assert plant.protocol.started
         deadline = time.monotonic() + 5.0
-        while plant.timeouts == 0 and time.monotonic() < deadline:
+        while plant.protocol.timeouts == 0 and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
         deadline = time.monotonic() + 1.0
         while not any(s.level == DiagnosticStatus.ERROR for s in seen) and (
@@ -142,7 +142,7 @@ def test_lockstep_timeout_reported_without_sas(ros_context):
         plant.destroy_subscription(listener)
         plant.destroy_node()
         sas.destroy_node()
-    assert plant.timeouts >= 1
-    assert plant.k == 0
+    assert plant.protocol.timeouts >= 1
+    assert plant.protocol.k == 0
     errors = [s for s in seen if s.level == DiagnosticStatus.ERROR]
     assert errors and "lockstep timeout" in errors[0].message

@@ -10,9 +10,9 @@ pytest.importorskip("rclpy")
 
 from rclpy.parameter import Parameter
 
-from fsw_plant.discrete import discretize
 from fsw_plant.model import linearize
 from fsw_plant.plant_node import PlantNode
+from fsw_plant.sampled_plant import discretize
 from fsw_sas.sas_node import SasNode
 from fsw_sas.scheduler_node import GainSchedulerNode
 
@@ -25,11 +25,11 @@ def test_velocity_change_rediscretizes_and_keeps_state(ros_context):
         assert result.successful
         model = linearize(1400.0, flexible=True)
         Ad, _ = discretize(model.A, model.B, 0.001)
-        np.testing.assert_array_equal(plant.Ad, Ad)
-        np.testing.assert_array_equal(plant.x, x0)
+        np.testing.assert_array_equal(plant.plant.Ad, Ad)
+        np.testing.assert_array_equal(plant.plant.x, x0)
         bad = plant.set_parameters([Parameter("velocity_ft_s", value=5000.0)])[0]
         assert not bad.successful and "velocity_ft_s" in bad.reason
-        assert plant.velocity_ft_s == 1400.0
+        assert plant.plant.velocity_ft_s == 1400.0
     finally:
         plant.destroy_node()
 

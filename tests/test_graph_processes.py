@@ -18,7 +18,7 @@ from ros_helpers import spin_until
 
 from fsw_bringup_scripts.graph import Probe
 from fsw_plant.contract.runtime import make_executor
-from fsw_sas.gain_sets import design_gain_set
+from fsw_sas.designs import design_law
 from fsw_sas.offline import sampled_loop
 
 DURATION = 1.0
@@ -69,7 +69,7 @@ def test_per_process_graph_matches_offline(ros_context, children, capfd):
     x = np.array([probe.states[i * 1_000_000] for i in k])
     gust = np.zeros(n)
     gust[0] = 8.73
-    gains = design_gain_set(1000.0, flexible=True)
+    gains = design_law(1000.0, flexible=True)
     ref = sampled_loop(1000.0, True, gains, 0.001, n, gust_ft_s=gust)
     error = np.max(np.abs(x - ref.x[k])) / np.max(np.abs(ref.x))
     with capfd.disabled():

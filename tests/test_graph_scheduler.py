@@ -11,6 +11,7 @@ import ros_helpers
 
 pytest.importorskip("rclpy")
 
+from fsw_sas.designs import scheduled_law
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_srvs.srv import Trigger
@@ -18,7 +19,6 @@ from std_srvs.srv import Trigger
 from fsw_bringup_scripts.graph import Probe
 from fsw_plant.contract.runtime import StopFlag, make_executor, spin_until
 from fsw_plant.plant_node import PlantNode
-from fsw_sas.gain_sets import scheduled_gain_set
 from fsw_sas.offline import sampled_loop
 from fsw_sas.sas_node import SasNode
 from fsw_sas.scheduler_node import GainSchedulerNode
@@ -78,7 +78,7 @@ def test_reload_then_loop_matches_offline(ros_context, local):
             Parameter("initial_state", value=x0)])
         nodes += [plant, probe]
         executor.add_node(plant)
-        assert ros_helpers.spin_until(executor, lambda: plant.finished, 30.0, 0.05), "timed out"
+        assert ros_helpers.spin_until(executor, lambda: plant.protocol.finished, 30.0, 0.05), "timed out"
         assert ros_helpers.spin_until(
             executor, lambda: len(probe.states) > 500 and len(probe.surfaces) >= 500, 2.0,
             0.05), "timed out"
@@ -90,7 +90,7 @@ def test_reload_then_loop_matches_offline(ros_context, local):
         for node in nodes:
             node.destroy_node()
     rec = probe.recording()
-    gains = scheduled_gain_set(scheduler.schedule, 1400.0, "check")
+    gains = scheduled_law(scheduler.schedule, 1400.0, "check")
     np.testing.assert_allclose(gains.G_y.ravel(), after, rtol=0, atol=0)
     ref = sampled_loop(1400.0, True, gains, 0.001, 500, x0=np.array(x0))
     assert np.max(np.abs(rec.x - ref.x)) / np.max(np.abs(ref.x)) < 1e-9
@@ -106,6 +106,6 @@ def test_sas_rejects_bad_gains(ros_context):
         assert not results.successful and "unknown names: bogus" in results.reason
         nan = [float("nan")] * 4
         results = sas.set_parameters_atomically([Parameter("gains.G_y", value=nan)])
-        assert not results.successful and "non-finite" in results.reason
+        assert not results.successful and "gains.G_y[0] must be finite" in results.reason
     finally:
         sas.destroy_node()

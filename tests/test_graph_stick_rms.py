@@ -23,7 +23,7 @@ pytest.importorskip("rclpy")
 
 from fsw_bringup_scripts.graph import GraphConfig, run_lockstep
 from fsw_plant.parameters import load_parameters
-from fsw_sas.gain_sets import design_gain_set
+from fsw_sas.designs import design_law
 from fsw_sas.offline import stick_rms
 
 DT = 0.01
@@ -42,14 +42,14 @@ def batch_means_rms(u: np.ndarray, batches: int) -> tuple[float, float]:
 
 def test_surface_rms_matches_the_sampled_data_lyapunov_prediction(ros_context, capfd):
     tau_n = load_parameters().stick_time_constant
-    gains = design_gain_set(1000.0, flexible=True, gamma=1.0, tau_n=tau_n)
+    gains = design_law(1000.0, flexible=True, gamma=1.0, tau_n=tau_n)
     assert gains.surfaces == ("flaperon", "canard")
     config = GraphConfig(velocity_ft_s=1000.0, flexible=True, dt=DT, duration=STEPS * DT,
-                         gains=gains, gust_parameters={"stick_noise": True, "seed": 11, "dt": DT,
+                         law=gains, gust_parameters={"stick_noise": True, "seed": 11, "dt": DT,
                                                            "stick_tau": tau_n})
     rec, nodes = run_lockstep(config, ("plant", "sas", "gust"), context=ros_context,
                               wall_timeout=60.0)
-    assert nodes["plant"].timeouts == 0
+    assert nodes["plant"].protocol.timeouts == 0
     assert len(rec.t_u) == STEPS + 1
     stationary = rec.t_u >= TRANSIENT_S
     sampled, continuous = stick_rms(1000.0, True, gains, DT, tau_n=tau_n)

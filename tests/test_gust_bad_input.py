@@ -152,17 +152,17 @@ def test_each_bad_sample_is_rejected_counted_and_reported(local_graph):
         before = len(probe.diagnostics)
         probe.state.publish(malformed(case, last))
         counts[kind] += 1
-        assert spin_until(executor, lambda: gust.rejected_samples == counts, 5.0), (
-            case, gust.rejected_samples)
-        assert gust._last_ns == last  # state untouched
+        assert spin_until(executor, lambda: gust.rejections.by_kind("/fsw/state") == counts, 5.0), (
+            case, gust.rejections.by_kind("/fsw/state"))
+        assert gust.stamps.last_ns == last  # state untouched
         # The next report says WARN with the reason.
         assert spin_until(executor, lambda b=before: len(probe.diagnostics) > b, 5.0)
         status = probe.diagnostics[-1].status[0]
         values = status_values(status)
         assert status.level == DiagnosticStatus.WARN, (case, status.message)
-        assert values["last_sample_rejection"].startswith(f"{kind}: ")
+        assert values["last_sample_rejection"].startswith(f"/fsw/state {kind}: ")
         assert values["last_sample_rejection"] in status.message
-        assert values[f"rejected_samples_{kind}"] == str(counts[kind])
+        assert values[f"rejected_samples_fsw_state_{kind}"] == str(counts[kind])
         # The good sample of the next step is served exactly, nothing came out for the bad one.
         last += step_ns(1)
         assert probe.serve(executor, last) == expected(last)
@@ -183,11 +183,11 @@ def test_repeat_of_the_current_step_is_served_again_identically(local_graph):
     first = probe.serve(executor, step_ns(11))
     again = probe.serve(executor, step_ns(11))
     assert first == again == expected(step_ns(11))
-    assert gust._repeated_samples == 2
-    assert sum(gust.rejected_samples.values()) == 0
+    assert gust.stamps.repeats == 2
+    assert sum(gust.rejections.by_kind("/fsw/state").values()) == 0
     # A step back (already served) is not a repeat: rejected.
     probe.state.publish(state_msg(step_ns(10)))
-    assert spin_until(executor, lambda: gust.rejected_samples["past"] == 1, 5.0)
+    assert spin_until(executor, lambda: gust.rejections.by_kind("/fsw/state")["past"] == 1, 5.0)
     assert probe.serve(executor, step_ns(12)) == expected(step_ns(12))
 
 
@@ -199,10 +199,10 @@ def test_past_tolerance_and_future_horizon_are_parameters(local_graph):
     assert result.successful
     assert probe.serve(executor, step_ns(14)) == expected(step_ns(14))  # 5 steps back: allowed
     probe.state.publish(state_msg(step_ns(14) - 50_000_001))
-    assert spin_until(executor, lambda: gust.rejected_samples["past"] == 1, 5.0)
+    assert spin_until(executor, lambda: gust.rejections.by_kind("/fsw/state")["past"] == 1, 5.0)
     assert gust.set_parameters([Parameter("future_horizon", value=0.02)])[0].successful
     probe.state.publish(state_msg(step_ns(17)))
-    assert spin_until(executor, lambda: gust.rejected_samples["future"] == 1, 5.0)
+    assert spin_until(executor, lambda: gust.rejections.by_kind("/fsw/state")["future"] == 1, 5.0)
     assert probe.serve(executor, step_ns(16)) == expected(step_ns(16))
     short = gust.set_parameters([Parameter("future_horizon", value=0.0005)])[0]
     assert not short.successful and "shorter than one sample dt" in short.reason
@@ -317,7 +317,7 @@ def test_random_malformed_samples_never_hurt_the_gust_process(gust_process):
 
     assert spin_until(executor, reported, 5.0)
     values = status_values(probe.diagnostics[-1].status[0])
-    assert {k: int(values[f"rejected_samples_{k}"]) for k in KINDS} == sent
+    assert {k: int(values.get(f"rejected_samples_fsw_state_{k}", 0)) for k in KINDS} == sent
     assert values["samples_published"] == str(run["k"] + 1)
     assert any(d.status[0].level == DiagnosticStatus.WARN for d in probe.diagnostics)
     assert proc.poll() is None

@@ -80,7 +80,7 @@ def test_lockstep_one_sample_per_state_stamped_and_deterministic(graph):
     executor.spin_once(timeout_sec=0.1)
     assert len(gusts) == len(commands) == len(steps)  # exactly one of each per state
 
-    reference = SignalSource(gust_node._source.config)
+    reference = SignalSource(gust_node.source.config)
     for k, g, c in zip(steps, gusts, commands, strict=True):
         stamp = state_at(k).header.stamp
         assert g.header.stamp == stamp and c.header.stamp == stamp
@@ -110,7 +110,7 @@ def test_bad_parameters_rejected_with_reason_over_the_service(graph):
         return future.result().results
 
     (bad_type,) = set_params(Parameter("gust_type", value="tornado"))
-    assert not bad_type.successful and "gust_type 'tornado' is not one of" in bad_type.reason
+    assert not bad_type.successful and "gust_type must be one of" in bad_type.reason
     (out_of_range,) = set_params(Parameter("stick_variance", value=-1.0))
     assert not out_of_range.successful
     (read_only,) = set_params(Parameter("dt", value=0.02))
@@ -123,7 +123,7 @@ def test_bad_parameters_rejected_with_reason_over_the_service(graph):
     assert gust_node.get_parameter("gust_type").value == "dryden"
     (ok,) = set_params(Parameter("gust_type", value="one_minus_cosine"))
     assert ok.successful
-    assert gust_node._source.config.gust_type == "one_minus_cosine"
+    assert gust_node.source.config.gust_type == "one_minus_cosine"
 
     diagnostics: list[DiagnosticArray] = []
     probe.create_subscription(DiagnosticArray, "/diagnostics", diagnostics.append, 10)
@@ -173,8 +173,8 @@ def test_realtime_mode_publishes_from_clock_time(ros_context):
         for g in gusts:
             t = g.header.stamp.sec + g.header.stamp.nanosec * 1e-9
             assert 0.9 <= t <= 1.6
-            assert g.vector.z == (gust_node._source.gust(t))
-        assert {g.vector.z for g in gusts} == {0.0, gust_node._source.config.gust_amplitude}
+            assert g.vector.z == (gust_node.source.gust(t))
+        assert {g.vector.z for g in gusts} == {0.0, gust_node.source.config.gust_amplitude}
     finally:
         executor.shutdown(timeout_sec=1.0)
         probe.destroy_node()

@@ -18,7 +18,9 @@ from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from ros_helpers import spin_until
 
-from fsw_gust.gust_node import PARAMETERS, GustNode
+from fsw_gust.gust_node import SPECS, GustNode
+
+PARAMETERS = {spec.name: spec for spec in SPECS}
 
 
 def bad_values(name: str, value: object) -> list[tuple[object, str]]:
@@ -32,7 +34,7 @@ def bad_values(name: str, value: object) -> list[tuple[object, str]]:
         return [("bogus", name), *cases]
     if isinstance(value, bool):
         return cases
-    lo, hi = spec.limits
+    lo, hi = spec.low, spec.high
     if isinstance(value, int):
         return [(int(lo) - 1, name), (int(hi) + 1, name), *cases]
     return [(lo - abs(lo) * 0.5 - 1e-3, name), (hi * 1.5 + 1.0, name), (math.nan, name),
@@ -42,7 +44,7 @@ def bad_values(name: str, value: object) -> list[tuple[object, str]]:
 def test_every_numeric_parameter_has_a_range():
     node_defaults = {"gust_type", "command_type", "stick_noise", "realtime"}
     for name, spec in PARAMETERS.items():
-        assert spec.limits is not None or name in node_defaults, name
+        assert (spec.low is not None and spec.high is not None) or name in node_defaults, name
 
 
 def test_every_parameter_rejects_bad_values_with_a_reason(ros_context):
@@ -54,7 +56,7 @@ def test_every_parameter_rejects_bad_values_with_a_reason(ros_context):
     try:
         client = AsyncParameterClient(probe, "fsw_gust")
         assert spin_until(executor, client.services_are_ready, 10.0)
-        source = gust._source
+        source = gust.source
         checked = 0
         for name in PARAMETERS:
             old = gust.get_parameter(name).value
@@ -67,7 +69,7 @@ def test_every_parameter_rejects_bad_values_with_a_reason(ros_context):
                 assert fragment in result.reason, (name, bad, result.reason)
                 assert gust.get_parameter(name).value == old, name
                 checked += 1
-        assert gust._source is source  # no rejected change rebuilt the signal source
+        assert gust.source is source  # no rejected change rebuilt the signal source
         assert checked >= 3 * len(PARAMETERS)
         print(f"\n{checked} bad values over {len(PARAMETERS)} parameters rejected with reasons")
         # Cross-parameter rule: a 1-cosine gust fine, a sharp pulse shorter than dt not.

@@ -10,11 +10,11 @@ from fsw_plant.actuators import DEFAULT_LIMITS, ActuatorLimits, apply_limits
 from fsw_sas.blend import (
     BlendRefusedError,
     blend_fraction,
-    blended_law,
     check_blend,
     require_stable_blend,
 )
-from fsw_sas.implementation import OutputFeedbackLaw, output_feedback_law
+from fsw_sas.control_law import ControlLaw
+from fsw_sas.implementation import output_feedback_law
 from fsw_sas.synthesis import synthesize
 
 
@@ -53,9 +53,9 @@ def laws():
 
 def test_blend_goes_from_old_to_new(laws):
     old, new = laws
-    assert np.array_equal(blended_law(old, new, 0.0).G_y, old.G_y)
-    assert np.array_equal(blended_law(old, new, 1.0).G_y, new.G_y)
-    mid = blended_law(old, new, 0.5)
+    assert np.array_equal(old.blend(new, 0.0).G_y, old.G_y)
+    assert np.array_equal(old.blend(new, 1.0).G_y, new.G_y)
+    mid = old.blend(new, 0.5)
     np.testing.assert_allclose(mid.G_y, 0.5 * (old.G_y + new.G_y))
     assert blend_fraction(0.25, 1.0) == 0.25
     assert blend_fraction(2.0, 1.0) == 1.0
@@ -71,8 +71,7 @@ def test_stable_blend_is_accepted(laws):
 def test_blend_through_an_unstable_frozen_loop_is_refused(laws):
     old, _ = laws
     # A law with the pitch-rate and alpha gains reversed destabilizes the frozen loop.
-    bad = OutputFeedbackLaw(G_y=-old.G_y, G_thetac=old.G_thetac, surfaces=old.surfaces,
-                            outputs=old.outputs)
+    bad = ControlLaw(old.surfaces, old.measurements, -old.G_y, old.G_thetac, old.feedthrough)
     plant = linearize(1000.0)
     assert not check_blend(plant, old, bad).stable
     with pytest.raises(BlendRefusedError, match="fraction"):

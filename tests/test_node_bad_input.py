@@ -104,7 +104,7 @@ def bad_sample(draw):
 
 
 def _rejected(graph: PacedGraph) -> int:
-    return graph.plant.rejections.total + graph.sas.samples.total
+    return graph.plant.protocol.rejections.total + graph.sas.protocol.rejections.total
 
 
 @pytest.fixture
@@ -137,7 +137,7 @@ def test_random_bad_samples_change_nothing(graph):
         graph.step(k)
         run["k"] = k + 1
         assert spin_until(graph.executor, lambda: _rejected(graph) == run["sent"], 5.0), (
-            _rejected(graph), run["sent"], graph.plant.rejections.last, graph.sas.samples.last)
+            _rejected(graph), run["sent"], graph.plant.protocol.rejections.last, graph.sas.protocol.rejections.last)
 
     started = time.monotonic()
     bad_then_good()
@@ -146,11 +146,11 @@ def test_random_bad_samples_change_nothing(graph):
     for k in range(run["k"], n):
         graph.step(k)
     print(f"\n{run['sent']} bad samples in {elapsed:.2f} s ({by_topic}); "
-          f"{graph.plant.rejections.values()}; {graph.sas.samples.values()}")
+          f"{graph.plant.protocol.rejections.values()}; {graph.sas.protocol.rejections.values()}")
     ref = graph.reference(n)
     rec = graph.recorded(n)
     assert np.max(np.abs(rec - ref.x)) / np.max(np.abs(ref.x)) < 1e-9
-    assert graph.plant.timeouts == 0 and graph.plant.k == n
+    assert graph.plant.protocol.timeouts == 0 and graph.plant.protocol.k == n
 
     def warned(node) -> list[DiagnosticStatus]:
         return [s for s in graph.diagnostics if s.hardware_id == node
@@ -202,7 +202,7 @@ def test_each_kind_is_counted_with_its_reason(graph):
         graph.publishers[topic].publish(msg)
         assert spin_until(graph.executor, lambda b=before: _rejected(graph) == b + 1, 5.0), topic
         node = graph.plant if topic in ("/fsw/surfaces", "/fsw/gust") else graph.sas
-        log = node.rejections if node is graph.plant else node.samples
+        log = node.protocol.rejections
         assert log.last.startswith(f"{topic} {kind}: ") and reason in log.last, log.last
         assert log.counts[(topic, kind)] >= 1
         graph.step(k)

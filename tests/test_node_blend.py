@@ -69,8 +69,8 @@ def test_reload_is_bumpless_and_bad_blends_are_refused(ros_context, capsys):
               f"before the reload {np.degrees(before):.5f} deg)")
     assert jump > 5 * bound, "the reload must be a real jump for this test to mean anything"
     assert during <= bound
-    assert graph.sas.blends == 1 and graph.sas._blend is None
-    assert "1400 ft/s" in graph.sas.description
+    assert graph.sas.protocol.blends == 1 and not graph.sas.protocol.blending
+    assert "1400 ft/s" in graph.sas.protocol.description
 
 
 def test_blend_through_an_unstable_frozen_loop_is_refused(ros_context):

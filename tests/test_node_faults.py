@@ -69,33 +69,33 @@ def test_sas_killed_failsafe_then_new_sas_resumes(ros_context, capsys):
     with child_processes() as start:
         try:
             sas = start(_argv("fsw_sas.sas_node"))
-            assert local.until(lambda: plant.k > 300, 30.0), "the loop did not run"
+            assert local.until(lambda: plant.protocol.k > 300, 30.0), "the loop did not run"
             sas.send_signal(signal.SIGKILL)
-            killed, k_killed = time.monotonic(), plant.k
-            assert local.until(lambda: plant.failsafe_active, 5.0), "no failsafe"
+            killed, k_killed = time.monotonic(), plant.protocol.k
+            assert local.until(lambda: plant.protocol.failsafe_active, 5.0), "no failsafe"
             detected = time.monotonic() - killed
-            assert np.all(plant.v_held[:2] == 0.0)  # neutral surfaces
+            assert np.all(plant.plant.v_held[:2] == 0.0)  # neutral surfaces
             assert local.until(lambda: any(
                 "failsafe" in s.message for s in local.errors("fsw_plant")), 2.0)
             error = local.errors("fsw_plant")[-1]
             assert "failsafe neutral" in error.message and "no surfaces" in error.message
-            k_stopped = plant.k
+            k_stopped = plant.protocol.k
             local.until(lambda: False, 0.5)
-            assert plant.k == k_stopped, "advanced without a SAS"
-            assert plant.timeouts >= 2, "timeouts are reported, not a hang"
+            assert plant.protocol.k == k_stopped, "advanced without a SAS"
+            assert plant.protocol.timeouts >= 2, "timeouts are reported, not a hang"
 
             spawned = time.monotonic()
             start(_argv("fsw_sas.sas_node"))
-            assert local.until(lambda: plant.k > k_stopped, 30.0), "no resume"
+            assert local.until(lambda: plant.protocol.k > k_stopped, 30.0), "no resume"
             resumed = time.monotonic()
-            assert not plant.failsafe_active
-            discovered = plant.recoveries[-1]
-            assert local.until(lambda: plant.k > k_stopped + 300, 10.0)
+            assert not plant.protocol.failsafe_active
+            discovered = plant.protocol.recoveries[-1]
+            assert local.until(lambda: plant.protocol.k > k_stopped + 300, 10.0)
         finally:
             local.close()
     with capsys.disabled():
         print(f"\nSAS SIGKILL at step {k_killed}: failsafe after {detected * 1e3:.0f} ms "
-              f"(lockstep_timeout 200 ms), stopped at step {k_stopped}, {plant.timeouts} "
+              f"(lockstep_timeout 200 ms), stopped at step {k_stopped}, {plant.protocol.timeouts} "
               f"timeouts reported; new SAS resumed the loop {resumed - spawned:.2f} s after its "
               f"spawn (process start included), failsafe held {discovered:.2f} s; steps lost 0 "
               f"(lockstep does not advance without an answer)")
@@ -115,28 +115,28 @@ def test_gust_node_and_scheduler_killed_loop_flies_on(ros_context, capsys):
             gust = start(_argv("fsw_gust.gust_node", *gust_params))
             scheduler = start(_argv("fsw_sas.scheduler_node", "grid_ft_s:=[800.0,1000.0,1200.0]",
                                     "velocity_ft_s:=1100.0"))
-            assert local.until(lambda: plant.k > 300, 30.0), "the loop did not run"
-            assert not plant.gust_lost
+            assert local.until(lambda: plant.protocol.k > 300, 30.0), "the loop did not run"
+            assert not plant.protocol.gust_lost
             gains = list(sas.get_parameter("gains.G_y").value)
             gust.send_signal(signal.SIGKILL)
             scheduler.send_signal(signal.SIGKILL)
-            killed, k_killed, timeouts = time.monotonic(), plant.k, plant.timeouts
-            assert local.until(lambda: plant.gust_lost and sas.command_lost, 5.0)
+            killed, k_killed, timeouts = time.monotonic(), plant.protocol.k, plant.protocol.timeouts
+            assert local.until(lambda: plant.protocol.gust_lost and sas.protocol.command_lost, 5.0)
             detected = time.monotonic() - killed
-            k_lost = plant.k
-            assert local.until(lambda: plant.k > k_lost + 300, 10.0), "did not fly on"
-            assert plant.timeouts == timeouts  # no lockstep timeout: the plant did not hang
+            k_lost = plant.protocol.k
+            assert local.until(lambda: plant.protocol.k > k_lost + 300, 10.0), "did not fly on"
+            assert plant.protocol.timeouts == timeouts  # no lockstep timeout: the plant did not hang
             assert list(sas.get_parameter("gains.G_y").value) == gains  # the last gains
 
             spawned = time.monotonic()
             start(_argv("fsw_gust.gust_node", *gust_params))
             start(_argv("fsw_sas.scheduler_node", "grid_ft_s:=[800.0,1000.0,1200.0]",
                         "velocity_ft_s:=1100.0"))
-            assert local.until(lambda: not plant.gust_lost and not sas.command_lost, 30.0)
+            assert local.until(lambda: not plant.protocol.gust_lost and not sas.protocol.command_lost, 30.0)
             resumed = time.monotonic()
-            k_back = plant.k
-            assert local.until(lambda: plant.k > k_back + 200, 10.0)
-            assert not plant.gust_lost and plant.gust_losses >= 1
+            k_back = plant.protocol.k
+            assert local.until(lambda: plant.protocol.k > k_back + 200, 10.0)
+            assert not plant.protocol.gust_lost and plant.protocol.gust_losses >= 1
             # The killed scheduler's service outlives it in discovery: a request sent to it
             # alone is never answered, so retry until the new one answers.
             reload = client.create_client(Trigger, "/fsw_gain_scheduler/reload")
@@ -150,7 +150,7 @@ def test_gust_node_and_scheduler_killed_loop_flies_on(ros_context, capsys):
                 else:
                     reload.remove_pending_request(future)
             assert reply is not None and reply.success, reply
-            assert local.until(lambda: "1100 ft/s" in sas.description, 2.0)
+            assert local.until(lambda: "1100 ft/s" in sas.protocol.description, 2.0)
         finally:
             local.close()
     with capsys.disabled():
@@ -173,17 +173,17 @@ def test_departure_stops_integration(ros_context):
     local.listener.create_subscription(JointState, "/fsw/state",
                                        lambda m: states.append(np.array(m.position)), QOS)
     try:
-        assert local.until(lambda: bool(plant.departed), 30.0), "no departure"
-        k = plant.k
+        assert local.until(lambda: bool(plant.protocol.departed), 30.0), "no departure"
+        k = plant.protocol.k
         assert local.until(lambda: local.errors("fsw_plant") and len(states) == k + 1, 3.0)
         local.until(lambda: False, 0.3)
     finally:
         local.close()
-    assert "departure at t =" in plant.departed and "exceeds" in plant.departed
-    assert plant.k == k and len(states) == k + 1
+    assert "departure at t =" in plant.protocol.departed and "exceeds" in plant.protocol.departed
+    assert plant.protocol.k == k and len(states) == k + 1
     assert all(np.all(np.isfinite(x)) for x in states)
     assert abs(states[-1][1]) <= np.radians(30.0) and abs(states[-1][3]) <= 5.0
-    assert local.errors("fsw_plant")[-1].message == plant.departed
+    assert local.errors("fsw_plant")[-1].message == plant.protocol.departed
 
 
 def test_actuator_limits_enforced_and_reported(ros_context):
@@ -197,8 +197,8 @@ def test_actuator_limits_enforced_and_reported(ros_context):
         graph.step(0)
         asked = graph.surfaces[0][0]
         assert abs(asked) > np.radians(1.0) * 0.9
-        assert graph.plant.v_held[canard] == pytest.approx(np.sign(asked) * np.radians(60) * 1e-3)
-        assert graph.plant.limited_rate == 1 and graph.sas.saturated >= 1
+        assert graph.plant.plant.v_held[canard] == pytest.approx(np.sign(asked) * np.radians(60) * 1e-3)
+        assert graph.plant.protocol.rate_limited_steps == 1 and graph.sas.protocol.saturated >= 1
         assert graph.sas.set_parameters([Parameter("limits.enabled", value=True)])[0].successful
         for k in range(1, 60):
             graph.step(k)
@@ -226,20 +226,20 @@ def test_realtime_watchdog_counts_missed_ticks(ros_context, capsys):
     sas = SasNode(ros_context)
     local = Local(ros_context, plant, sas)
     try:
-        assert local.until(lambda: plant.k > 100 and plant.latencies, 10.0)
+        assert local.until(lambda: plant.protocol.k > 100 and plant.protocol.latencies, 10.0)
         local.executor.remove_node(sas)
         sas.destroy_node()
-        gone, missed = time.monotonic(), plant.missed
-        assert local.until(lambda: plant.failsafe_active, 2.0)
+        gone, missed = time.monotonic(), plant.protocol.missed
+        assert local.until(lambda: plant.protocol.failsafe_active, 2.0)
         detected = time.monotonic() - gone
-        assert plant.missed - missed >= 3
+        assert plant.protocol.missed - missed >= 3
         assert local.until(lambda: any("failsafe hold" in s.message
                                        for s in local.errors("fsw_plant")), 2.0)
         sas = SasNode(ros_context)
         local.nodes.append(sas)
         local.executor.add_node(sas)
         back = time.monotonic()
-        assert local.until(lambda: not plant.failsafe_active, 5.0)
+        assert local.until(lambda: not plant.protocol.failsafe_active, 5.0)
         recovered = time.monotonic() - back
     finally:
         local.close()

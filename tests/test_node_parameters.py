@@ -1,6 +1,8 @@
 """Bad parameter values sent through the real parameter services of the plant, the SAS and the
 scheduler are refused with the reason in SetParametersResult.reason; the old value stays.
-A reload that cannot give gains (no schedule for the velocity, Riccati not solvable) answers
+Reasons follow one convention: a value outside a range declared in the parameter's descriptor
+is refused by rclpy ("out of range Min: ..., Max: ..."), every other rule by the node's spec
+table or its cross-parameter check, naming the parameter. A reload that cannot give gains (no schedule for the velocity, Riccati not solvable) answers
 success = false with the reason and the SAS keeps its gains."""
 
 from __future__ import annotations
@@ -55,21 +57,21 @@ BAD = [
     ("fsw_plant", "dt", -0.001, "read-only"),
     ("fsw_plant", "lockstep_timeout", 0.0, "lockstep_timeout out of range"),
     ("fsw_plant", "failsafe", "eject", "failsafe must be one of hold, neutral"),
-    ("fsw_plant", "watchdog_steps", 0, "watchdog_steps must be an integer >= 1"),
+    ("fsw_plant", "watchdog_steps", 0, "watchdog_steps out of range"),
     ("fsw_plant", "limits.position", [0.3], "limits.position needs 2 finite values > 0"),
-    ("fsw_plant", "limits.rate", [1.0, math.inf], "limits.rate needs 2 finite values > 0"),
+    ("fsw_plant", "limits.rate", [1.0, math.inf], "limits.rate[1] must be finite"),
     ("fsw_plant", "departure.alpha", -1.0, "departure.alpha out of range"),
     ("fsw_plant", "departure.q", math.inf, "departure.q"),
     ("fsw_sas", "gains.G_y", [1.0, 2.0], "gains.G_y needs 4 values"),
-    ("fsw_sas", "gains.G_thetac", [math.inf], "gains.G_thetac has non-finite values"),
+    ("fsw_sas", "gains.G_thetac", [math.inf], "gains.G_thetac[0] must be finite"),
     ("fsw_sas", "gains.surfaces", ["elevator"], "unknown names: elevator"),
-    ("fsw_sas", "velocity_ft_s", 50.0, "velocity_ft_s must be a float in [100, 3000]"),
-    ("fsw_sas", "blend_time", -1.0, "blend_time must be a finite float >= 0"),
+    ("fsw_sas", "velocity_ft_s", 50.0, "velocity_ft_s out of range Min: 100.0, Max: 3000.0"),
+    ("fsw_sas", "blend_time", -1.0, "blend_time out of range"),
     ("fsw_sas", "limits.rate", [1.0, -1.0], "limits.rate needs 2 finite values > 0"),
-    ("fsw_gain_scheduler", "rho", 0.0, "rho must be a finite float > 0"),
-    ("fsw_gain_scheduler", "rho", -25.0, "rho must be a finite float > 0"),
-    ("fsw_gain_scheduler", "tau_n", math.inf, "tau_n must be a finite float > 0"),
-    ("fsw_gain_scheduler", "velocity_ft_s", 4000.0, "model's envelope [100, 3000]"),
+    ("fsw_gain_scheduler", "rho", 0.0, "rho must be > 0"),
+    ("fsw_gain_scheduler", "rho", -25.0, "rho must be > 0"),
+    ("fsw_gain_scheduler", "tau_n", math.inf, "tau_n must be finite"),
+    ("fsw_gain_scheduler", "velocity_ft_s", 4000.0, "out of range Min: 100.0, Max: 3000.0"),
     ("fsw_gain_scheduler", "beta", 0.0, "gamma and beta must not both be 0"),
 ]
 

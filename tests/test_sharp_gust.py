@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from fsw_plant import linearize
-from fsw_plant.discrete import discretize
+from fsw_plant.sampled_plant import discretize
 from fsw_sas.implementation import output_feedback_law, output_feedback_loop
 from fsw_sas.responses import sharp_gust_response
 from fsw_sas.synthesis import synthesize

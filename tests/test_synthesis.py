@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from fsw_plant import linearize
-from fsw_plant.discrete import discretize, step
+from fsw_plant.sampled_plant import SampledPlant, discretize
 from fsw_sas.implementation import (
     ImplementationError,
     output_feedback_law,
@@ -100,12 +100,16 @@ def test_bad_weights_are_rejected(rigid):
 
 
 def test_zoh_discretization_is_exact_for_constant_input(rigid):
-    A, B = rigid.A, rigid.B
-    Ad, Bd = discretize(A, B, 0.01)
-    Ah, Bh = discretize(A, B, 0.005)
+    """One sampled-plant step of 10 ms equals two of 5 ms under the same held inputs."""
     x0 = np.array([0.01, 0.02, 0.0, 0.1])
-    u = np.array([0.0, 0.01, 0.3])
-    two_half = step(Ah, Bh, step(Ah, Bh, x0, u), u)
-    np.testing.assert_allclose(step(Ad, Bd, x0, u), two_half, rtol=1e-11, atol=1e-14)
+    surfaces, gust = np.array([0.0, 0.01]), 0.3
+    whole = SampledPlant(1000.0, 0.01, flexible=False, x0=x0)
+    halves = SampledPlant(1000.0, 0.005, flexible=False, x0=x0)
+    assert whole.step(surfaces, gust).departed == ""
+    for _ in range(2):
+        assert halves.step(surfaces, gust).departed == ""
+    np.testing.assert_allclose(whole.x, halves.x, rtol=1e-11, atol=1e-14)
+    assert (whole.k, halves.k) == (1, 2)
+    np.testing.assert_array_equal(whole.v_held, [0.0, 0.01, 0.3])
     with pytest.raises(ValueError, match="dt"):
-        discretize(A, B, 0.0)
+        discretize(rigid.A, rigid.B, 0.0)

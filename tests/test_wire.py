@@ -20,7 +20,8 @@ from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from fsw_plant.contract.runtime import DATA_QOS, make_executor
+from fsw_plant.contract.runtime import make_executor
+from fsw_plant.contract.topics import DATA_QOS
 from fsw_plant.contract.wire import (
     JointStateReader,
     JointStateWriter,

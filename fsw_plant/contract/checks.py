@@ -191,6 +191,37 @@ def lockstep_stamp(t_ns: int, current_ns: int) -> Rejection | None:
     return None
 
 
+class StampTracker:
+    """The stamps a lockstep consumer accepts, relative to the last one it accepted.
+
+    The first valid stamp (normalized, >= 0) is accepted whatever it is, so a consumer can
+    join a producer that is already running; later stamps are classified against the last
+    accepted one by ``classify_stamp`` with a ``StampPolicy`` of ``past_tolerance`` and
+    ``future_horizon`` (s). ``repeats`` counts accepted repeats of the last stamp.
+    """
+
+    def __init__(self, future_horizon: float, past_tolerance: float = 0.0) -> None:
+        self.policy = StampPolicy.from_seconds(past_tolerance, future_horizon)
+        self.last_ns: int | None = None
+        self.repeats = 0
+
+    def check(self, sec: int, nanosec: int) -> int | Rejection:
+        """The stamp in ns if it would be accepted now, else why not (nothing changes)."""
+        t_ns = stamp_to_ns(sec, nanosec)
+        if isinstance(t_ns, Rejection) or self.last_ns is None:
+            return t_ns
+        verdict = classify_stamp(t_ns, self.last_ns, self.policy)
+        return verdict if isinstance(verdict, Rejection) else t_ns
+
+    def accept(self, sec: int, nanosec: int) -> int | Rejection:
+        """``check``, and remember an accepted stamp as the last one."""
+        t_ns = self.check(sec, nanosec)
+        if not isinstance(t_ns, Rejection):
+            self.repeats += t_ns == self.last_ns
+            self.last_ns = t_ns
+        return t_ns
+
+
 class RejectionLog:
     """Counts rejected samples by ``topic`` and kind and keeps the last reason (no ROS).
 
@@ -209,6 +240,10 @@ class RejectionLog:
         self.since_report += 1
         self.last = f"{topic} {rejection.kind}: {rejection.reason}"
         return self.last
+
+    def by_kind(self, topic: str) -> dict[str, int]:
+        """Rejections on ``topic`` so far, by kind (every kind of ``KINDS``)."""
+        return {kind: self.counts[(topic, kind)] for kind in KINDS}
 
     @property
     def total(self) -> int:

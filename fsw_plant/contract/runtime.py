@@ -1,10 +1,12 @@
-"""Process plumbing shared by the nodes: executors, clean shutdown on SIGINT/SIGTERM, helpers.
+"""The one lifecycle of every node process: start, spin, clean shutdown on SIGINT/SIGTERM.
 
 Nodes never spin themselves. ``run`` spins a set of nodes in one executor in the main thread
 until SIGINT/SIGTERM (or a node's request to stop), then stops the executor and only then
-destroys the nodes (rclpy#1644). rclpy's own signal
-handlers are not installed (``SignalHandlerOptions.NO``): they have been seen to leave an
-EventsExecutor spinning on SIGTERM.
+destroys the nodes (rclpy#1644). rclpy's own signal handlers are not installed
+(``SignalHandlerOptions.NO``): they have been seen to leave an EventsExecutor spinning on
+SIGTERM. ``node_main`` is the entry point of each executable: ``--help`` prints the node's
+parameters (from its spec table) instead of starting it; a node that cannot start from its
+parameters or files prints one line and exits with code 2.
 """
 
 from __future__ import annotations
@@ -16,19 +18,15 @@ import time
 from collections.abc import Callable, Sequence
 
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.context import Context
 from rclpy.exceptions import ParameterException
 from rclpy.executors import Executor, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
-#: QoS of the lockstep data topics: reliable, keep last 10 (one sample is in flight at a time).
-DATA_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                      history=HistoryPolicy.KEEP_LAST)
+from fsw_plant.contract.params import ParamSpec, help_text
 
 EXECUTORS = ("events", "single")
 
@@ -128,21 +126,18 @@ def run(factories: Sequence[Callable[[Context, StopFlag], Node]], executor_kind:
     return 0
 
 
-def status(node: Node, level: bytes, message: str, values: dict[str, object]) -> DiagnosticStatus:
-    """One DiagnosticStatus named after ``node`` with key/value pairs."""
-    return DiagnosticStatus(
-        level=level, name=node.get_fully_qualified_name(), message=message,
-        hardware_id=node.get_name(),
-        values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])
-
-
-def diagnostic_array(node: Node, statuses: list[DiagnosticStatus]) -> DiagnosticArray:
-    """A DiagnosticArray stamped with the node's clock."""
-    msg = DiagnosticArray(status=statuses)
-    msg.header.stamp = node.get_clock().now().to_msg()
-    return msg
-
-
-OK = DiagnosticStatus.OK
-WARN = DiagnosticStatus.WARN
-ERROR = DiagnosticStatus.ERROR
+def node_main(factory: Callable[[Context, StopFlag], Node], node_name: str, executable: str,
+              specs: Sequence[ParamSpec], args: list[str] | None = None) -> int:
+    """Entry point of one node executable: ``--help`` / ``-h`` (before ``--ros-args``) prints
+    the parameters and exits 0; otherwise ``run`` the node."""
+    argv = sys.argv[1:] if args is None else list(args)
+    own = argv[:argv.index("--ros-args")] if "--ros-args" in argv else argv
+    if "--help" in own or "-h" in own:
+        print(help_text(node_name, executable, specs))
+        return 0
+    unknown = [a for a in own if a.startswith("-")]
+    if unknown:
+        print(f"{executable}: error: unknown option {unknown[0]} (parameters go after "
+              "--ros-args -p NAME:=VALUE; see --help)", file=sys.stderr)
+        return 2
+    return run([factory], args=[sys.argv[0], *argv])

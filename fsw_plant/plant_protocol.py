@@ -1,0 +1,407 @@
+"""The plant's stepping protocol as a plain object: events in, actions out (no ROS).
+
+The plant node maps messages and timers to the events below and carries out the actions it
+gets back; tests drive the same object with a fake clock.
+
+Events: ``on_tick()`` (the node's watchdog timer in lockstep, its dt wall timer in realtime),
+``on_surfaces(sec, nanosec, names, values)`` (a well-formed /fsw/surfaces sample, rad),
+``on_gust(sec, nanosec, gust_ft_s)`` (a well-formed /fsw/gust sample, ft/s positive up) and
+``reject(topic, rejection)`` for samples the node found malformed. The clock (wall time, s),
+the peers still missing before step 0 and whether a gust publisher exists are callables
+given at construction.
+
+Actions: ``Publish(k)`` (publish clock, measurements and state of sample k: ``plant.x`` and
+``plant.measure()`` are that sample), ``StartTicker(period_s)``, ``StopTimers()``,
+``Log(level, text)``, ``Report()`` (publish diagnostics now) and ``Finished(reason)``.
+
+Lockstep (``mode = lockstep``): step 0 is published ``start_delay`` s after no peer is missing;
+then the plant publishes sample k and advances to k + 1 only when the surfaces stamped t_k have
+arrived and, if a gust publisher exists, the gust stamped t_k; samples with other stamps are
+rejected (``past`` / ``future``). No answer within ``lockstep_timeout`` s of wall time:
+lockstep timeout (ERROR), the failsafe surfaces are held and sample k is published again every
+``lockstep_timeout`` s until a SAS answers. Surfaces in but no gust for ``gust_timeout`` s (a
+killed gust node's publisher outlives it in discovery): the step is flown with no gust, and
+the plant stops waiting for gusts until one arrives again (WARN).
+
+Realtime (``mode = realtime``): after the same start, every tick advances with the surfaces
+and gust last received for the current step. A tick without the current step's surfaces is a
+missed sample (the held surfaces fly again); ``watchdog_steps`` missed in a row engage the
+failsafe; surfaces for an older step are late. The measurement-to-surface latency of every
+answer is kept in a histogram.
+
+Failsafe ``hold`` keeps the surfaces last applied; ``neutral`` sets them to 0 rad. The
+integration stops at the duration (``duration_ns`` of sim time, 0 = forever) or at a departure
+(``fsw_plant.sampled_plant``): the departing state is never published.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from fsw_plant.contract.checks import Rejection, RejectionLog, lockstep_stamp, stamp_to_ns
+from fsw_plant.latency import LatencyHistogram
+from fsw_plant.model import SURFACES
+from fsw_plant.sampled_plant import SURFACE_COLUMNS, SampledPlant
+
+MODES = ("lockstep", "realtime")
+FAILSAFES = ("hold", "neutral")
+SURFACES_TOPIC = "/fsw/surfaces"
+GUST_TOPIC = "/fsw/gust"
+_SURFACE_INDEX = {name: i for i, name in enumerate(SURFACES)}
+
+
+@dataclass(frozen=True)
+class PlantSettings:
+    """Protocol settings: ``mode``, wall-time timeouts (s), ``watchdog_steps`` (ticks),
+    ``failsafe``, ``start_delay`` (s wall) and ``duration_ns`` (sim time, 0 = forever)."""
+
+    mode: str = "lockstep"
+    lockstep_timeout: float = 1.0
+    gust_timeout: float = 0.5
+    watchdog_steps: int = 3
+    failsafe: str = "hold"
+    start_delay: float = 0.2
+    duration_ns: int = 0
+
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise ValueError(f"mode must be one of {', '.join(MODES)}, got {self.mode!r}")
+        if self.failsafe not in FAILSAFES:
+            raise ValueError(f"failsafe must be one of {', '.join(FAILSAFES)}, "
+                             f"got {self.failsafe!r}")
+
+
+@dataclass(frozen=True)
+class Publish:
+    """Publish sample ``k`` (the plant's current state and measurement)."""
+
+    k: int
+
+
+@dataclass(frozen=True)
+class StartTicker:
+    """Start the realtime step timer with this period (s, wall)."""
+
+    period_s: float
+
+
+@dataclass(frozen=True)
+class StopTimers:
+    """Stop the node's step and watchdog timers (the loop has ended)."""
+
+
+@dataclass(frozen=True)
+class Log:
+    """Log ``text`` at ``level`` ('info', 'warning' or 'error')."""
+
+    level: str
+    text: str
+
+
+@dataclass(frozen=True)
+class Report:
+    """Publish the diagnostics now."""
+
+
+@dataclass(frozen=True)
+class Finished:
+    """The loop has ended: ``reason`` is 'duration' or the departure."""
+
+    reason: str
+
+
+Action = Publish | StartTicker | StopTimers | Log | Report | Finished
+
+
+class PlantProtocol:
+    """The lockstep / realtime rules around a ``SampledPlant``; see the module docstring."""
+
+    def __init__(self, plant: SampledPlant, settings: PlantSettings,
+                 clock: Callable[[], float], missing_peers: Callable[[], list[str]],
+                 gust_source: Callable[[], bool]) -> None:
+        self.plant, self.settings = plant, settings
+        self.clock, self.missing_peers, self.gust_source = clock, missing_peers, gust_source
+        self.dt_ns = round(plant.dt * 1e9)
+        now = clock()
+        self.started = self.finished = False
+        self.started_at = self.finished_at = now
+        self._waiting_since = now
+        self._ready_since: float | None = None
+        self._last_publish = now
+        self._published_at: dict[int, float] = {}
+        self._surfaces: np.ndarray | None = None
+        self._gust: float | None = None
+        self.timeouts = self.missed = self.late = self._missed_in_row = 0
+        self.latencies = LatencyHistogram()
+        self.rejections = RejectionLog((SURFACES_TOPIC, GUST_TOPIC))
+        self.failsafe_active = False
+        self.failsafe_since: float | None = None
+        self.recoveries: list[float] = []
+        self.gust_lost = False
+        self.gust_losses = 0
+        self.departed = ""
+        self.timeout_reason = ""
+        self.position_limited_steps = self.rate_limited_steps = self.limited_since_report = 0
+
+    # -- derived ---------------------------------------------------------------------------
+    @property
+    def k(self) -> int:
+        """The current sample (published, not yet advanced from)."""
+        return self.plant.k
+
+    @property
+    def t_ns(self) -> int:
+        """Sim time of the current sample, ns."""
+        return self.plant.k * self.dt_ns
+
+    @property
+    def steps_per_second(self) -> float:
+        """Steps per wall-clock second from step 0 to the end (NaN before the end)."""
+        if not self.finished or self.finished_at <= self.started_at:
+            return float("nan")
+        return self.plant.k / (self.finished_at - self.started_at)
+
+    # -- events ----------------------------------------------------------------------------
+    def reject(self, topic: str, rejection: Rejection) -> list[Action]:
+        """Count a sample the node (or this protocol) refused; one log line."""
+        return [Log("warning", f"rejected {self.rejections.add(topic, rejection)}")]
+
+    def on_surfaces(self, sec: int, nanosec: int, names: Sequence[str],
+                    values: Sequence[float]) -> list[Action]:
+        """A well-formed surfaces sample (``names`` from SURFACES, ``values`` rad)."""
+        t_ns = stamp_to_ns(sec, nanosec)
+        if not isinstance(t_ns, Rejection) and t_ns % self.dt_ns == 0:
+            sent = self._published_at.get(t_ns // self.dt_ns)
+            if sent is not None:
+                self.latencies.add(self.clock() - sent)
+        if self.finished or (not self.started and self.settings.mode == "lockstep"):
+            return []
+        if isinstance(t_ns, Rejection):
+            return self.reject(SURFACES_TOPIC, t_ns)
+        if self.settings.mode == "realtime":
+            if t_ns != self.t_ns:
+                self.late += 1
+                return []
+            self._surfaces = self._surface_vector(names, values)
+            return []
+        problem = lockstep_stamp(t_ns, self.t_ns)
+        if problem is not None:
+            return self.reject(SURFACES_TOPIC, problem)
+        actions = self._recover() if self.failsafe_active else []
+        self._surfaces = self._surface_vector(names, values)
+        return actions + self._try_advance()
+
+    def on_gust(self, sec: int, nanosec: int, gust_ft_s: float) -> list[Action]:
+        """A well-formed gust sample (vertical gust, ft/s, positive up)."""
+        if self.finished:
+            return []
+        t_ns = stamp_to_ns(sec, nanosec)
+        if not isinstance(t_ns, Rejection) and self.settings.mode == "lockstep" \
+                and self.started:
+            problem = lockstep_stamp(t_ns, self.t_ns)
+            t_ns = t_ns if problem is None else problem
+        if isinstance(t_ns, Rejection):
+            return self.reject(GUST_TOPIC, t_ns)
+        actions: list[Action] = []
+        if self.gust_lost:
+            self.gust_lost = False
+            actions.append(Log("info", f"gust back at step {self.k}"))
+        if self.settings.mode == "realtime":
+            self._gust = gust_ft_s
+        elif self.started:
+            self._gust = gust_ft_s
+            actions += self._try_advance()
+        return actions
+
+    def on_tick(self) -> list[Action]:
+        """The watchdog tick (lockstep, and realtime before its start) or a realtime step."""
+        if self.finished:
+            return []
+        if not self.started:
+            return self._wait_for_start()
+        if self.settings.mode == "realtime":
+            return self._realtime_step()
+        return self._watchdog()
+
+    # -- start -----------------------------------------------------------------------------
+    def _wait_for_start(self) -> list[Action]:
+        now = self.clock()
+        missing = self.missing_peers()
+        if missing:
+            self._ready_since = None
+        elif self._ready_since is None:
+            self._ready_since = now
+        if not missing:
+            if now - self._ready_since < self.settings.start_delay:
+                return []
+            self.started = True
+            self.started_at = now
+            actions: list[Action] = []
+            if self.settings.mode == "realtime":
+                actions.append(StartTicker(self.plant.dt))
+            return [*actions, self._publish()]
+        waited = now - self._waiting_since
+        if waited < self.settings.lockstep_timeout:
+            return []
+        self.timeouts += 1
+        self._waiting_since = now
+        self.timeout_reason = (f"{self.settings.mode} start timeout: step 0 is still waiting "
+                               f"for {' and '.join(missing)} after {waited:.3f} s")
+        return [Log("error", self.timeout_reason), Report()]
+
+    # -- lockstep --------------------------------------------------------------------------
+    def _watchdog(self) -> list[Action]:
+        now = self.clock()
+        waited = now - self._last_publish
+        what = "surfaces" if self._surfaces is None else "gust"
+        if what == "gust" and waited >= self.settings.gust_timeout:
+            self.gust_lost = True
+            self.gust_losses += 1
+            return [Log("warning", f"no gust for t = {self.t_ns * 1e-9:.6f} s after "
+                                   f"{waited:.3f} s: flying on with no gust until one arrives"),
+                    *self._try_advance()]
+        if waited < self.settings.lockstep_timeout:
+            return []
+        self.timeouts += 1
+        self.timeout_reason = (f"lockstep timeout: no {what} for t = {self.t_ns * 1e-9:.6f} s "
+                               f"(step {self.k}) after {waited:.3f} s")
+        actions: list[Action] = [Log("error", self.timeout_reason)]
+        if what == "surfaces":
+            actions += self._enter_failsafe(self.timeout_reason)
+        return [*actions, Report(), self._publish()]
+
+    def _try_advance(self) -> list[Action]:
+        if self._surfaces is None:
+            return []
+        if self._gust is None:
+            if not self.gust_lost and self.gust_source():
+                return []
+            self._gust = 0.0
+        surfaces, gust = self._surfaces, self._gust
+        self._surfaces = self._gust = None
+        return self._advance(surfaces, gust)
+
+    # -- realtime --------------------------------------------------------------------------
+    def _realtime_step(self) -> list[Action]:
+        actions: list[Action] = []
+        if self._surfaces is None:
+            self.missed += 1
+            self._missed_in_row += 1
+            if self._missed_in_row >= self.settings.watchdog_steps:
+                actions += self._enter_failsafe(
+                    f"SAS silent: {self._missed_in_row} ticks without surfaces")
+            surfaces = self.plant.held_surfaces()
+        else:
+            if self.failsafe_active:
+                actions += self._recover()
+            self._missed_in_row = 0
+            surfaces = self._surfaces
+        gust = self._gust if self._gust is not None else 0.0
+        self._surfaces = None
+        return actions + self._advance(surfaces, gust)
+
+    # -- shared ----------------------------------------------------------------------------
+    def _surface_vector(self, names: Sequence[str], values: Sequence[float]) -> np.ndarray:
+        u = self.plant.held_surfaces()
+        for name, value in zip(names, values, strict=True):
+            u[_SURFACE_INDEX[name]] = value
+        return u
+
+    def _publish(self) -> Publish:
+        now = self.clock()
+        self._last_publish = now
+        self._published_at[self.k] = now
+        return Publish(self.k)
+
+    def _advance(self, surfaces: np.ndarray, gust_ft_s: float) -> list[Action]:
+        outcome = self.plant.step(surfaces, gust_ft_s)
+        self.position_limited_steps += outcome.position_limited
+        self.rate_limited_steps += outcome.rate_limited
+        self.limited_since_report += outcome.position_limited or outcome.rate_limited
+        if outcome.departed:
+            self.departed = (f"departure at t = {(self.t_ns + self.dt_ns) * 1e-9:.6f} s "
+                             f"(step {self.k + 1}): {outcome.departed}; integration stopped")
+            return self._finish(self.departed, Log("error", self.departed))
+        self._published_at.pop(self.k - 2, None)
+        duration = self.settings.duration_ns
+        actions: list[Action] = [self._publish()]
+        if duration > 0 and self.t_ns >= duration:
+            now = self.clock()
+            wall = max(now - self.started_at, 1e-9)
+            actions += self._finish("duration", Log(
+                "info", f"duration reached at t = {self.t_ns * 1e-9:.6f} s, {self.k} steps in "
+                        f"{wall:.3f} s wall ({self.k / wall:.0f} steps/s)"))
+        return actions
+
+    def _finish(self, reason: str, log: Log) -> list[Action]:
+        self.finished = True
+        self.finished_at = self.clock()
+        return [log, StopTimers(), Report(), Finished(reason)]
+
+    def _enter_failsafe(self, reason: str) -> list[Action]:
+        self.timeout_reason = reason
+        if self.failsafe_active:
+            return []
+        self.failsafe_active = True
+        self.failsafe_since = self.clock()
+        if self.settings.failsafe == "neutral":
+            self.plant.v_held[SURFACE_COLUMNS] = 0.0
+        return [Log("error", f"{reason}; failsafe {self.settings.failsafe}")]
+
+    def _recover(self) -> list[Action]:
+        now = self.clock()
+        took = now - (self.failsafe_since if self.failsafe_since is not None else now)
+        self.recoveries.append(took)
+        self.failsafe_active = False
+        self.failsafe_since = None
+        self._missed_in_row = 0
+        return [Log("info", f"surfaces back at step {self.k} after {took:.3f} s of failsafe")]
+
+    # -- health ----------------------------------------------------------------------------
+    def status(self) -> tuple[str, str]:
+        """(level 'ok' | 'warn' | 'error', message) for the diagnostics; starts a new report
+        interval for the counts that say WARN once."""
+        if self.departed:
+            level, message = "error", self.departed
+        elif self.failsafe_active:
+            level, message = "error", f"failsafe {self.settings.failsafe}: {self.timeout_reason}"
+        elif self.timeouts and not self.recoveries:
+            level, message = "error", self.timeout_reason
+        elif self.rejections.since_report:
+            level = "warn"
+            message = (f"rejected {self.rejections.since_report} samples since the last "
+                       f"report; last: {self.rejections.last}")
+        elif self.limited_since_report:
+            level = "warn"
+            message = f"actuator limits active on {self.limited_since_report} steps"
+        elif self.gust_lost:
+            level, message = "warn", "no gust source: flying with no gust"
+        elif self.missed:
+            level, message = "warn", f"{self.missed} missed samples"
+        else:
+            level, message = "ok", "finished" if self.finished else "running"
+        self.rejections.reported()
+        self.limited_since_report = 0
+        return level, message
+
+    def values(self) -> dict[str, object]:
+        """Diagnostic key/values of the protocol."""
+        lat = self.latencies
+        return {
+            "mode": self.settings.mode, "step": self.k, "sim_time_s": f"{self.t_ns * 1e-9:.9f}",
+            "velocity_ft_s": self.plant.velocity_ft_s, "flexible": self.plant.flexible,
+            "lockstep_timeouts": self.timeouts, "missed_samples": self.missed,
+            "late_samples": self.late, "latency_median_s": f"{lat.percentile(50):.6g}",
+            "latency_p99_s": f"{lat.percentile(99):.6g}", "latency_max_s": f"{lat.max:.6g}",
+            "latency_count": lat.count,
+            "finished": self.finished, "failsafe_active": self.failsafe_active,
+            "failsafe_recoveries": len(self.recoveries), "gust_lost": self.gust_lost,
+            "gust_losses": self.gust_losses, "departed": self.departed or "no",
+            "limits_enabled": self.plant.limits is not None,
+            "position_limited_steps": self.position_limited_steps,
+            "rate_limited_steps": self.rate_limited_steps,
+            **self.rejections.values(),
+        }

@@ -1,0 +1,277 @@
+"""The SAS's protocol as a plain object: events in, actions out (no ROS).
+
+The SAS node maps messages and timers to the events below and carries out the actions; tests
+drive the same object with a fake clock.
+
+Events: ``on_sample(sec, nanosec, names, values)`` (a well-formed measurement or state
+sample, the paper's units), ``on_command(sec, nanosec, theta_c)`` (a well-formed pitch-rate
+command, rad/s), ``on_tick()`` (the command watchdog), ``change_law(law)`` (new gains, already
+validated) and ``reject(topic, rejection)``. The wall clock (s) and whether a pitch-rate
+command publisher exists are callables given at construction.
+
+Actions: ``Answer(sec, nanosec, surfaces, u)`` (publish the surfaces u, rad, stamped like the
+sample) and ``Log(level, text)``.
+
+Pairing: each sample is answered once with the command of the same stamp. If the command has
+not arrived but a command publisher exists, the sample waits for it; after
+``command_timeout`` s (wall) it is answered with theta_c = 0 and the SAS stops waiting for
+commands until one arrives again (WARN). Without a command publisher theta_c = 0.
+
+Stamps (``fsw_plant.contract.checks.StampTracker``): the first sample may carry any stamp
+>= 0 (a SAS may join a running plant); later samples and commands are refused more than
+``future_horizon`` after the last accepted sample or before it; a repeat of the last stamp is
+answered again.
+
+Gains: a new law with the same names as the one in force is blended linearly from the law in
+force over ``blend_time`` s of sample time (starting at the next sample), unless no sample has
+been answered yet; otherwise the switch is immediate. The commands pass the actuator limits:
+beyond them they are counted as saturated and, with ``clip``, clipped exactly as the plant
+clips them, so that the held u_{k-1} is what the plant applied.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from fsw_plant.actuators import ActuatorLimits, apply_limits
+from fsw_plant.contract.checks import NS_PER_S, Rejection, RejectionLog, StampTracker
+from fsw_plant.model import SURFACES
+from fsw_sas.blend import blend_fraction
+from fsw_sas.control_law import ControlLaw
+
+#: Most commands kept for samples not yet received.
+MAX_COMMANDS = 1000
+
+
+@dataclass(frozen=True)
+class Answer:
+    """Publish the surfaces ``u`` (rad) named ``surfaces``, stamped (sec, nanosec)."""
+
+    sec: int
+    nanosec: int
+    surfaces: tuple[str, ...]
+    u: list[float]
+
+
+@dataclass(frozen=True)
+class Log:
+    """Log ``text`` at ``level`` ('info' or 'warning')."""
+
+    level: str
+    text: str
+
+
+@dataclass(frozen=True)
+class SasSettings:
+    """``command_timeout`` (s wall), ``blend_time`` (s of sample time), ``dt`` (the plant's,
+    s, for the rate limits), ``limits`` and ``clip`` (apply them), ``future_horizon`` (s)."""
+
+    command_timeout: float = 0.5
+    blend_time: float = 0.5
+    dt: float = 0.001
+    limits: ActuatorLimits | None = None
+    clip: bool = False
+    future_horizon: float = 1.0
+
+
+class SasProtocol:
+    """The SAS's pairing, blending and limiting around a ``ControlLaw``."""
+
+    def __init__(self, law: ControlLaw, settings: SasSettings, samples_topic: str,
+                 command_topic: str, clock: Callable[[], float],
+                 command_source: Callable[[], bool]) -> None:
+        self.samples_topic, self.command_topic = samples_topic, command_topic
+        self.clock, self.command_source = clock, command_source
+        self.rejections = RejectionLog((samples_topic, command_topic))
+        self.stamps = StampTracker(settings.future_horizon)
+        self.settings = settings
+        self.law = law
+        self.u_prev = np.zeros(len(law.surfaces))
+        self._target: ControlLaw | None = None
+        self._blend_start_ns: int | None = None
+        self._commands: dict[int, float] = {}
+        self._pending: tuple[int, int, int, np.ndarray] | None = None
+        self._pending_since = 0.0
+        self._index: tuple[tuple[str, ...], list[int]] | None = None
+        self._limits: tuple[tuple[str, ...], ActuatorLimits | None, ActuatorLimits | None] = (
+            (), None, None)
+        self.answered = self.saturated = self.saturated_since_report = 0
+        self.blends = 0
+        self.command_lost = False
+        self.command_losses = 0
+
+    # -- gains -----------------------------------------------------------------------------
+    @property
+    def blending(self) -> bool:
+        return self._target is not None
+
+    @property
+    def description(self) -> str:
+        """What the gains are (the target's while blending)."""
+        return (self._target or self.law).description
+
+    def would_blend(self, law: ControlLaw) -> bool:
+        """Whether ``change_law(law)`` blends (else it switches at once)."""
+        return (self.settings.blend_time > 0.0 and self.answered > 0
+                and law.surfaces == self.law.surfaces
+                and law.measurements == self.law.measurements)
+
+    def law_in_force(self) -> ControlLaw:
+        """The gains in force now (mid-blend: the blend at the last sample's fraction)."""
+        if self._target is None:
+            return self.law
+        return self.law.blend(self._target, self._fraction(self.stamps.last_ns or 0))
+
+    def change_law(self, law: ControlLaw) -> list[Log]:
+        """Take new gains: blend them in, or switch at once (see the module docstring)."""
+        if self.would_blend(law):
+            self.law = self.law_in_force()
+            self._target, self._blend_start_ns = law, None
+            self.blends += 1
+            return [Log("info", f"blending over {self.settings.blend_time:g} s to: "
+                                f"{law.description}")]
+        self._target = None
+        self._install(law)
+        return [Log("info", f"gains now: {law.description}")]
+
+    def _install(self, law: ControlLaw) -> None:
+        held = dict(zip(self.law.surfaces, self.u_prev.tolist(), strict=True))
+        self.law = law
+        self.u_prev = np.array([held.get(s, 0.0) for s in law.surfaces])
+        self._index = None
+
+    def _fraction(self, t_ns: int) -> float:
+        if self._blend_start_ns is None:
+            return 0.0
+        return blend_fraction((t_ns - self._blend_start_ns) / NS_PER_S,
+                              self.settings.blend_time)
+
+    def _law_at(self, t_ns: int) -> tuple[ControlLaw, list[Log]]:
+        if self._target is None:
+            return self.law, []
+        if self._blend_start_ns is None:
+            self._blend_start_ns = t_ns
+        s = self._fraction(t_ns)
+        if s >= 1.0:
+            target, self._target = self._target, None
+            self._install(target)
+            return self.law, [Log("info", f"gains now: {target.description}")]
+        return self.law.blend(self._target, s), []
+
+    # -- samples ---------------------------------------------------------------------------
+    def reject(self, topic: str, rejection: Rejection) -> list[Log]:
+        """Count a sample the node (or this protocol) refused; one log line."""
+        return [Log("warning", f"rejected {self.rejections.add(topic, rejection)}")]
+
+    def _selected(self, names: tuple[str, ...], values: Sequence[float]) -> np.ndarray:
+        if self._index is None or self._index[0] != names:
+            self._index = (names, [names.index(y) for y in self.law.measurements])
+        index = self._index[1]
+        return np.array([values[i] for i in index])
+
+    def on_sample(self, sec: int, nanosec: int, names: tuple[str, ...],
+                  values: Sequence[float]) -> list:
+        """A well-formed sample holding (at least) the law's measurements."""
+        verdict = self.stamps.accept(sec, nanosec)
+        if isinstance(verdict, Rejection):
+            return self.reject(self.samples_topic, verdict)
+        t_ns = verdict
+        for old in [s for s in self._commands if s < t_ns]:
+            del self._commands[old]
+        y = self._selected(names, values)
+        theta_c = self._commands.pop(t_ns, None)
+        if theta_c is None:
+            if not self.command_lost and self.command_source():
+                self._pending = (t_ns, sec, nanosec, y)
+                self._pending_since = self.clock()
+                return []
+            theta_c = 0.0
+        self._pending = None
+        return self._answer(t_ns, sec, nanosec, y, theta_c)
+
+    def on_command(self, sec: int, nanosec: int, theta_c: float) -> list:
+        """A well-formed pitch-rate command (rad/s, positive nose-up)."""
+        verdict = self.stamps.check(sec, nanosec)
+        if isinstance(verdict, Rejection):
+            return self.reject(self.command_topic, verdict)
+        actions: list = []
+        if self.command_lost:
+            self.command_lost = False
+            actions.append(Log("info", "pitch-rate commands are back"))
+        if len(self._commands) >= MAX_COMMANDS:
+            self._commands.pop(min(self._commands))
+        self._commands[verdict] = theta_c
+        pending = self._pending
+        if pending is not None and pending[0] == verdict:
+            self._pending = None
+            actions += self._answer(*pending, self._commands.pop(verdict))
+        return actions
+
+    def on_tick(self) -> list:
+        """The command watchdog: answer a sample that waited ``command_timeout`` s."""
+        if self._pending is None:
+            return []
+        waited = self.clock() - self._pending_since
+        if waited < self.settings.command_timeout:
+            return []
+        pending, self._pending = self._pending, None
+        self.command_lost = True
+        self.command_losses += 1
+        return [Log("warning", f"no pitch-rate command for t = {pending[0] * 1e-9:.6f} s after "
+                               f"{waited:.3f} s: theta_c = 0 until commands arrive"),
+                *self._answer(*pending, 0.0)]
+
+    def _answer(self, t_ns: int, sec: int, nanosec: int, y: np.ndarray,
+                theta_c: float) -> list:
+        law, actions = self._law_at(t_ns)
+        u = law.command(y, self.u_prev, theta_c)
+        limits = self._limits_of(law.surfaces)
+        if limits is not None:
+            result = apply_limits(u, self.u_prev, self.settings.dt, limits)
+            if result.saturated:
+                self.saturated += 1
+                self.saturated_since_report += 1
+            if self.settings.clip:
+                u = result.applied
+        self.u_prev = u
+        self.answered += 1
+        return [*actions, Answer(sec, nanosec, law.surfaces, u.tolist())]
+
+    def _limits_of(self, surfaces: tuple[str, ...]) -> ActuatorLimits | None:
+        """The settings' actuator limits of ``surfaces`` (cached per surfaces and settings)."""
+        names, source, limits = self._limits
+        if names != surfaces or source is not self.settings.limits:
+            source = self.settings.limits
+            limits = None
+            if source is not None:
+                cols = [SURFACES.index(s) for s in surfaces]
+                limits = ActuatorLimits(position=source.position[cols], rate=source.rate[cols])
+            self._limits = (surfaces, source, limits)
+        return limits
+
+    # -- health ----------------------------------------------------------------------------
+    def status(self) -> tuple[str, str]:
+        """(level, message) for the diagnostics; starts a new report interval."""
+        level, message = "ok", f"gains: {self.description}"
+        if self.rejections.since_report:
+            level = "warn"
+            message = (f"rejected {self.rejections.since_report} samples since the last "
+                       f"report; last: {self.rejections.last}")
+        elif self.saturated_since_report:
+            level = "warn"
+            message = f"surface saturation on {self.saturated_since_report} commands"
+        elif self.command_lost:
+            level, message = "warn", "no pitch-rate commands: theta_c = 0"
+        self.rejections.reported()
+        self.saturated_since_report = 0
+        return level, message
+
+    def values(self) -> dict[str, object]:
+        return {"active_gain_set": self.description, "answered": self.answered,
+                "blending": self.blending, "blends": self.blends,
+                "saturated_commands": self.saturated, "limits_enabled": self.settings.clip,
+                "command_lost": self.command_lost, "command_losses": self.command_losses,
+                **self.rejections.values()}
