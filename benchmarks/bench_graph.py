@@ -280,7 +280,8 @@ def main() -> int:
         p.error("--steps and --repeats must be >= 1 and --realtime-seconds > 0")
     layouts = {
         "one process": (lambda raw: chain_one_process(args.steps, args.executor, raw),
-                        lambda: graph_one_process(args.steps, args.executor).steps_per_second),
+                        lambda: graph_one_process(
+                            args.steps, args.executor).protocol.steps_per_second),
         "one process per node": (lambda raw: chain_processes(args.steps, args.executor, raw),
                                  lambda: graph_processes(args.steps, args.executor)),
     }
@@ -302,7 +303,7 @@ def main() -> int:
     seconds, dt = args.realtime_seconds, 0.002
     rt = graph_one_process(0, args.executor, nodes=("plant", "sas"), mode="realtime",
                            dt=dt, duration=seconds)
-    v = rt.diagnostics_values()
+    v = rt.protocol.values()
     ticks, bare_missed = realtime_ceiling(seconds, dt, args.executor)
     jitter = sleep_jitter(seconds, dt)
     print(f"\nrealtime 500 Hz, {seconds:g} s, executor = {args.executor}")

@@ -46,7 +46,7 @@ def realtime_run(seconds: float, executor: str, niceness: int | None) -> dict[st
     try:
         time.sleep(0.2)
         _, nodes = run_lockstep(config, ("plant", "sas"), wall_timeout=seconds + 30.0)
-        return nodes["plant"].diagnostics_values()
+        return nodes["plant"].protocol.values()
     finally:
         if busy is not None:
             busy.kill()

@@ -22,6 +22,7 @@ import numpy as np
 import scipy.io
 
 from fsw_plant.model import DISTURBANCES, SURFACES, VELOCITY_RANGE, linearize
+from fsw_plant.names import indices
 from fsw_sas.eigen import eigen_table, format_table
 
 EXPORT_FORMATS = (".json", ".npz", ".mat")
@@ -85,8 +86,8 @@ def build_parser() -> argparse.ArgumentParser:
 def model_document(velocity_ft_s: float, *, flexible: bool) -> dict:
     """The named matrices of the model at one velocity (see the module doc)."""
     plant = linearize(velocity_ft_s, flexible=flexible)
-    s = [plant.input_labels.index(name) for name in SURFACES]
-    w = [plant.input_labels.index(name) for name in DISTURBANCES]
+    s = indices(plant.input_labels, SURFACES, "input")
+    w = indices(plant.input_labels, DISTURBANCES, "input")
     return {
         "velocity_ft_s": velocity_ft_s,
         "states": list(plant.state_labels), "inputs": list(SURFACES),

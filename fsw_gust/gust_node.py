@@ -47,7 +47,7 @@ from fsw_plant.contract.checks import (
     format_ns,
 )
 from fsw_plant.contract.diagnostics import diagnostic_array
-from fsw_plant.contract.params import ParamSpec
+from fsw_plant.contract.param_spec import ParamSpec
 from fsw_plant.contract.runtime import StopFlag, node_main
 from fsw_plant.contract.units import M_PER_FT, gust_to_si
 from fsw_plant.contract.wire import JointStateReader, VectorWriter, WireError

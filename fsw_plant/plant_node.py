@@ -13,7 +13,6 @@ them); ``velocity_ft_s`` re-linearizes and re-discretizes at run time, the state
 from __future__ import annotations
 
 import time
-from functools import partial
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
@@ -24,12 +23,11 @@ from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from fsw_plant.actuators import DEFAULT_LIMITS, ActuatorLimits, limit_values_problem
+from fsw_plant import plant_params
 from fsw_plant.aircraft import load_aircraft
 from fsw_plant.contract import params, topics
 from fsw_plant.contract.checks import Rejection, check_finite, check_joint_arrays, check_names
 from fsw_plant.contract.diagnostics import diagnostic_array
-from fsw_plant.contract.params import ParamSpec
 from fsw_plant.contract.runtime import StopFlag, node_main
 from fsw_plant.contract.units import from_si, gust_from_si, split_ns, to_si
 from fsw_plant.contract.wire import (
@@ -39,16 +37,12 @@ from fsw_plant.contract.wire import (
     WireError,
     encode_clock,
 )
-from fsw_plant.envelope import DepartureBounds
-from fsw_plant.model import SURFACES, VELOCITY_RANGE
+from fsw_plant.model import SURFACES
 from fsw_plant.parameters import load_parameters
 from fsw_plant.plant_protocol import (
-    FAILSAFES,
-    MODES,
     Finished,
     Log,
     PlantProtocol,
-    PlantSettings,
     Publish,
     Report,
     StartTicker,
@@ -56,87 +50,16 @@ from fsw_plant.plant_protocol import (
 )
 from fsw_plant.sampled_plant import SampledPlant
 
-NODE_NAME = "fsw_plant"
-_BOUNDS = DepartureBounds()
-SPECS = (
-    ParamSpec("velocity_ft_s", 1000.0, "true airspeed (the paper's unit); settable at run "
-              "time: re-linearized, state kept", "ft/s", *VELOCITY_RANGE),
-    ParamSpec("flexible", True, "true: 6-state model with wing bending; false: rigid 4-state",
-              read_only=True),
-    ParamSpec("dt", 0.001, "sample time", "s", 1e-5, 0.1, read_only=True),
-    ParamSpec("mode", "lockstep", "lockstep (advance when the SAS answered) or realtime "
-              "(wall timer)", choices=MODES, read_only=True),
-    ParamSpec("duration", 0.0, "sim time after which the plant stops stepping; 0 = forever",
-              "s", 0.0, 1e6),
-    ParamSpec("initial_state", [], "x_0 in the paper's units, state order; empty = trim",
-              kind="float[]", read_only=True),
-    ParamSpec("lockstep_timeout", 1.0, "wall time without an answer before a lockstep "
-              "timeout (failsafe, step republished)", "s", 0.01, 3600.0),
-    ParamSpec("expect_gust", False, "do not publish step 0 before a /fsw/gust publisher "
-              "exists", read_only=True),
-    ParamSpec("min_state_subscribers", 0, "do not publish step 0 before /fsw/state has this "
-              "many subscribers (observers such as a recorder miss nothing)", "", 0, 100,
-              read_only=True),
-    ParamSpec("start_delay", 0.2, "wall time between discovering the peers and step 0, so "
-              "that every discovered endpoint is matched", "s", 0.0, 60.0, read_only=True),
-    ParamSpec("exit_at_end", True, "ask the process to exit when duration is reached",
-              read_only=True),
-    ParamSpec("aircraft_file", "", "aircraft JSON (Table 1 data); empty = the packaged file",
-              read_only=True),
-    ParamSpec("parameters_file", "", "fitted model-parameter JSON; empty = the packaged file",
-              read_only=True),
-    ParamSpec("gust_timeout", 0.5, "lockstep: wall time the plant waits for the gust once the "
-              "surfaces are in; then it flies on with no gust until one arrives", "s",
-              0.001, 3600.0),
-    ParamSpec("watchdog_steps", 3, "realtime: consecutive ticks without surfaces before the "
-              "failsafe", "", 1, 1_000_000),
-    ParamSpec("failsafe", "hold", "surfaces while the SAS is silent: hold (last applied) or "
-              "neutral (0)", choices=FAILSAFES),
-    ParamSpec("limits.enabled", False, "clip the applied surfaces to limits.rate, then "
-              "limits.position"),
-    ParamSpec("limits.position", DEFAULT_LIMITS.position.tolist(), "surface position limits "
-              "+- (flaperon, canard)", "rad",
-              check=partial(limit_values_problem, "limits.position")),
-    ParamSpec("limits.rate", DEFAULT_LIMITS.rate.tolist(), "surface rate limits +- "
-              "(flaperon, canard)", "rad/s",
-              check=partial(limit_values_problem, "limits.rate")),
-    ParamSpec("departure.alpha", _BOUNDS.alpha, "|alpha| beyond which the plant stops "
-              "integrating", "rad", 1e-6, 1e6),
-    ParamSpec("departure.q", _BOUNDS.q, "|q| beyond which the plant stops integrating",
-              "rad/s", 1e-6, 1e6),
-    ParamSpec("departure.z_t", _BOUNDS.z_t, "|Z_T| (tip over semispan) beyond which the plant "
-              "stops integrating", "", 1e-6, 1e6),
-)
-
-
-def _settings(v: dict[str, object]) -> PlantSettings:
-    return PlantSettings(mode=v["mode"], lockstep_timeout=v["lockstep_timeout"],
-                         gust_timeout=v["gust_timeout"], watchdog_steps=v["watchdog_steps"],
-                         failsafe=v["failsafe"], start_delay=v["start_delay"],
-                         duration_ns=round(v["duration"] * 1e9))
-
-
-def _limits(v: dict[str, object]) -> ActuatorLimits | None:
-    if not v["limits.enabled"]:
-        return None
-    return ActuatorLimits(position=np.array(v["limits.position"]),
-                          rate=np.array(v["limits.rate"]))
-
-
-def _bounds(v: dict[str, object]) -> DepartureBounds:
-    return DepartureBounds(alpha=v["departure.alpha"], q=v["departure.q"],
-                           z_t=v["departure.z_t"])
-
 
 class PlantNode(Node):
     """Thin ROS adapter around ``PlantProtocol``; see the module docstring."""
 
     def __init__(self, context: Context | None = None, stop: StopFlag | None = None,
-                 name: str = NODE_NAME, **kwargs) -> None:
+                 name: str = plant_params.NODE_NAME, **kwargs) -> None:
         super().__init__(name, context=context, **kwargs)
         self._stop = stop
-        params.declare(self, SPECS)
-        v = params.read_all(self, SPECS)
+        params.declare(self, plant_params.SPECS)
+        v = params.read_all(self, plant_params.SPECS)
         self.exit_at_end = v["exit_at_end"]
         self.min_state_subscribers = v["min_state_subscribers"]
         self.expect_gust = v["expect_gust"]
@@ -144,12 +67,12 @@ class PlantNode(Node):
         self.plant = SampledPlant(
             v["velocity_ft_s"], dt_ns * 1e-9, flexible=v["flexible"],
             x0=np.array(v["initial_state"]) if v["initial_state"] else None,
-            limits=_limits(v), bounds=_bounds(v),
+            limits=plant_params.limits(v), bounds=plant_params.bounds(v),
             aircraft=load_aircraft(v["aircraft_file"] or None),
             parameters=load_parameters(v["parameters_file"] or None))
-        self.protocol = PlantProtocol(self.plant, _settings(v), time.monotonic,
+        self.protocol = PlantProtocol(self.plant, plant_params.settings(v), time.monotonic,
                                       self._missing_peers, self._gust_source)
-        self.add_on_set_parameters_callback(params.on_set(SPECS))
+        self.add_on_set_parameters_callback(params.on_set(plant_params.SPECS))
         self.add_post_set_parameters_callback(self._apply)
         self._state_writer = JointStateWriter(self.plant.states)
         self._meas_writer = JointStateWriter(self.plant.outputs)
@@ -170,11 +93,11 @@ class PlantNode(Node):
 
     # -- events ----------------------------------------------------------------------------
     def _apply(self, parameters: list[Parameter]) -> None:
-        v = params.read_all(self, SPECS)
+        v = params.read_all(self, plant_params.SPECS)
         if any(p.name == "velocity_ft_s" for p in parameters):
             self.plant.relinearize(v["velocity_ft_s"])
-        self.plant.limits, self.plant.bounds = _limits(v), _bounds(v)
-        self.protocol.settings = _settings(v)
+        self.plant.limits, self.plant.bounds = plant_params.limits(v), plant_params.bounds(v)
+        self.protocol.settings = plant_params.settings(v)
 
     def _reject(self, topic: str, rejection: Rejection) -> None:
         self._do(self.protocol.reject(topic, rejection))
@@ -278,8 +201,8 @@ class PlantNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``ros2 run fsw_plant plant_node``."""
-    return node_main(lambda ctx, stop: PlantNode(ctx, stop), NODE_NAME, "plant_node", SPECS,
-                     args)
+    return node_main(lambda ctx, stop: PlantNode(ctx, stop), plant_params.NODE_NAME, "plant_node",
+                     plant_params.SPECS, args)
 
 
 if __name__ == "__main__":

@@ -18,6 +18,7 @@ import control
 import numpy as np
 
 from fsw_plant.model import DISTURBANCES, MEASUREMENTS
+from fsw_plant.names import indices
 from fsw_sas.control_law import ControlLaw
 from fsw_sas.synthesis import STICK_STATE, Design
 
@@ -26,18 +27,18 @@ class ImplementationError(ValueError):
     """A law cannot be implemented on the given plant (singular C, missing names...)."""
 
 
-def _columns(plant: control.StateSpace, surfaces: tuple[str, ...]) -> list[int]:
-    missing = [s for s in surfaces if s not in plant.input_labels]
-    if missing:
-        raise ImplementationError(f"plant has no input {missing[0]!r}")
-    return [plant.input_labels.index(s) for s in surfaces]
+def _columns(plant: control.StateSpace, inputs: tuple[str, ...]) -> list[int]:
+    try:
+        return indices(plant.input_labels, inputs, "plant input")
+    except KeyError as err:
+        raise ImplementationError(err.args[0]) from None
 
 
 def _rows(plant: control.StateSpace, outputs: tuple[str, ...]) -> list[int]:
-    missing = [y for y in outputs if y not in plant.output_labels]
-    if missing:
-        raise ImplementationError(f"plant has no output {missing[0]!r}")
-    return [plant.output_labels.index(y) for y in outputs]
+    try:
+        return indices(plant.output_labels, outputs, "plant output")
+    except KeyError as err:
+        raise ImplementationError(err.args[0]) from None
 
 
 def output_gains(G_x: np.ndarray, G_thetac: np.ndarray, C: np.ndarray,
@@ -104,7 +105,7 @@ def output_feedback_law(design: Design, plant: control.StateSpace,
 def _closed_system(plant, surfaces, K_x, K_w, K_c, name):
     """Named closed loop for u = K_x x + K_w w + K_c theta_c; inputs (theta_c, gust)."""
     cols = _columns(plant, surfaces)
-    w_cols = [plant.input_labels.index(d) for d in DISTURBANCES]
+    w_cols = _columns(plant, DISTURBANCES)
     A, B, C, D = plant.A, plant.B, plant.C, plant.D
     Bs, Bw = B[:, cols], B[:, w_cols]
     Ds, Dw = D[:, cols], D[:, w_cols]
@@ -137,7 +138,7 @@ def output_feedback_loop(plant: control.StateSpace, law: ControlLaw) -> control.
     flexible; the law's D_m plays no part: the loop is solved with the plant's own D)."""
     rows = _rows(plant, law.measurements)
     cols = _columns(plant, law.surfaces)
-    w_cols = [plant.input_labels.index(d) for d in DISTURBANCES]
+    w_cols = _columns(plant, DISTURBANCES)
     C, Ds, Dw = plant.C[rows], plant.D[np.ix_(rows, cols)], plant.D[np.ix_(rows, w_cols)]
     K_x, K_w, K_c = output_feedback_gains(law.G_y, law.G_thetac, C, Ds, Dw)
     return _closed_system(plant, law.surfaces, K_x, K_w, K_c, "output_feedback")

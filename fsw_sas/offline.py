@@ -17,6 +17,7 @@ import control
 import numpy as np
 
 from fsw_plant.model import SURFACES, linearize
+from fsw_plant.names import indices
 from fsw_plant.paper import STICK_VARIANCE
 from fsw_plant.sampled_plant import SampledPlant
 from fsw_sas.control_law import ControlLaw
@@ -52,8 +53,8 @@ def fly(plant: SampledPlant, law: ControlLaw, gust_ft_s: np.ndarray,
     """Fly ``plant`` with ``law`` for N = len(theta_c) steps from its current state: gust
     (ft/s, positive up) and theta_c (rad/s) per step; stops at a departure. The plant's
     surfaces outside the law keep their held values."""
-    rows = [plant.outputs.index(y) for y in law.measurements]
-    columns = [SURFACES.index(s) for s in law.surfaces]
+    rows = indices(plant.outputs, law.measurements, "output")
+    columns = indices(SURFACES, law.surfaces, "surface")
     xs, ys, us = [plant.x], [], []
     departed = ""
     for k in range(len(theta_c)):
@@ -114,8 +115,8 @@ def stick_rms(velocity_ft_s: float, flexible: bool, law: ControlLaw, dt: float, 
     """Stationary RMS (rad) of each of ``law.surfaces`` under the stick noise (tau_n s, None
     = the fitted value; variance (rad/s)^2): (sampled-data loop at ``dt`` s, continuous loop)."""
     plant = SampledPlant(velocity_ft_s, dt, flexible=flexible)
-    rows = [plant.outputs.index(y) for y in law.measurements]
-    cols = [SURFACES.index(s) for s in law.surfaces]
+    rows = indices(plant.outputs, law.measurements, "output")
+    cols = indices(SURFACES, law.surfaces, "surface")
     u_rms, _ = sampled_stick_rms(plant.Ad, plant.Bd[:, cols], plant.C[rows],
                                  plant.D[np.ix_(rows, cols)], law, dt, tau_n=tau_n,
                                  variance=variance)

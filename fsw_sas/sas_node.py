@@ -38,7 +38,7 @@ from fsw_plant.contract.checks import (
     check_names,
 )
 from fsw_plant.contract.diagnostics import diagnostic_array
-from fsw_plant.contract.params import ParamSpec
+from fsw_plant.contract.param_spec import ParamSpec
 from fsw_plant.contract.runtime import StopFlag, node_main
 from fsw_plant.contract.units import from_si, to_si
 from fsw_plant.contract.wire import JointStateReader, JointStateWriter, VectorReader, WireError

@@ -39,6 +39,7 @@ import numpy as np
 from fsw_plant.actuators import ActuatorLimits, apply_limits
 from fsw_plant.contract.checks import NS_PER_S, Rejection, RejectionLog, StampTracker
 from fsw_plant.model import SURFACES
+from fsw_plant.names import indices
 from fsw_sas.blend import blend_fraction
 from fsw_sas.control_law import ControlLaw
 
@@ -168,7 +169,7 @@ class SasProtocol:
 
     def _selected(self, names: tuple[str, ...], values: Sequence[float]) -> np.ndarray:
         if self._index is None or self._index[0] != names:
-            self._index = (names, [names.index(y) for y in self.law.measurements])
+            self._index = (names, indices(names, self.law.measurements, "measurement"))
         index = self._index[1]
         return np.array([values[i] for i in index])
 
@@ -247,7 +248,7 @@ class SasProtocol:
             source = self.settings.limits
             limits = None
             if source is not None:
-                cols = [SURFACES.index(s) for s in surfaces]
+                cols = indices(SURFACES, surfaces, "surface")
                 limits = ActuatorLimits(position=source.position[cols], rate=source.rate[cols])
             self._limits = (surfaces, source, limits)
         return limits

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from fsw_plant.model import MEASUREMENTS, SURFACES, linearize, linearize_batch, output_names
+from fsw_plant.names import indices
 from fsw_plant.parameters import load_parameters
 from fsw_sas.control_law import ControlLaw
 from fsw_sas.implementation import output_feedback_law, output_gains
@@ -69,8 +70,8 @@ class GainSchedule:
         G_y = (1.0 - w) * self.G_y[k] + w * self.G_y[k + 1]
         G_c = (1.0 - w) * self.G_thetac[k] + w * self.G_thetac[k + 1]
         plant = linearize(float(velocity), flexible=self.flexible)
-        rows = [plant.output_labels.index(y) for y in self.outputs]
-        cols = [plant.input_labels.index(s) for s in self.surfaces]
+        rows = indices(plant.output_labels, self.outputs, "output")
+        cols = indices(plant.input_labels, self.surfaces, "input")
         return ControlLaw(self.surfaces, self.outputs, G_y, G_c,
                           np.asarray(plant.D)[np.ix_(rows, cols)], description)
 
@@ -199,7 +200,7 @@ def synthesize_schedule(velocities, *, rho: float = 25.0, gamma: float = 0.0, be
     # The model's outputs are exactly MEASUREMENTS (rigid) or FLEXIBLE_OUTPUTS (flexible).
     A, B, C, D = linearize_batch(v, flexible=flexible)
     outputs = FLEXIBLE_OUTPUTS if flexible else MEASUREMENTS
-    cols = [SURFACES.index(s) for s in surfaces]
+    cols = indices(SURFACES, surfaces, "surface")
     weights = np.array([gamma if s == "flaperon" else beta for s in surfaces])
     A_aug, B_aug, Q, R = augmented_problem(A, B[:, :, cols], MEASUREMENTS.index("q"), tau_n,
                                            weights, rho)

@@ -36,7 +36,7 @@ from rclpy.parameter import Parameter, parameter_value_to_python
 from std_srvs.srv import Trigger
 
 from fsw_plant.contract import params, topics
-from fsw_plant.contract.params import ParamSpec
+from fsw_plant.contract.param_spec import ParamSpec
 from fsw_plant.contract.runtime import StopFlag, make_executor, node_main
 from fsw_plant.model import VELOCITY_RANGE
 from fsw_plant.parameters import load_parameters

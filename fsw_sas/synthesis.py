@@ -19,6 +19,7 @@ import control
 import numpy as np
 import scipy.linalg
 
+from fsw_plant.names import indices
 from fsw_plant.parameters import load_parameters
 
 STICK_STATE = "theta_c"
@@ -124,7 +125,7 @@ def synthesize(
     states = tuple(plant.state_labels)
     if "q" not in states:
         raise SynthesisError("plant has no state named 'q'")
-    cols = [plant.input_labels.index(s) for s in surfaces]
+    cols = indices(plant.input_labels, surfaces, "input")
     weights = np.array([gamma if s == "flaperon" else beta for s in surfaces])
     A_aug, B_aug, Q, R = augmented_problem(plant.A, plant.B[:, cols], states.index("q"),
                                            tau_n, weights, rho)
@@ -145,7 +146,7 @@ def synthesize(
 
 def riccati_residual(design: Design, plant: control.StateSpace) -> float:
     """Relative residual of the algebraic Riccati equation for ``design`` on ``plant``."""
-    cols = [plant.input_labels.index(s) for s in design.surfaces]
+    cols = indices(plant.input_labels, design.surfaces, "input")
     weights = np.array([design.gamma if s == "flaperon" else design.beta
                         for s in design.surfaces])
     A, B, Q, R = augmented_problem(plant.A, plant.B[:, cols], design.states.index("q"),

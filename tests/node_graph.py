@@ -86,7 +86,8 @@ class PacedGraph:
 
     def _on_surfaces(self, msg: JointState) -> None:
         """Record the SAS's answers (the test's own bad surfaces have other shapes)."""
-        if list(msg.name) == list(self.sas.protocol.law.surfaces) and len(msg.position) == len(msg.name):
+        surfaces = list(self.sas.protocol.law.surfaces)
+        if list(msg.name) == surfaces and len(msg.position) == len(msg.name):
             self.surfaces.setdefault(stamp_of(msg), from_si(msg.name, msg.position))
 
     @property

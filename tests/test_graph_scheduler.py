@@ -11,7 +11,6 @@ import ros_helpers
 
 pytest.importorskip("rclpy")
 
-from fsw_sas.designs import scheduled_law
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_srvs.srv import Trigger
@@ -19,6 +18,7 @@ from std_srvs.srv import Trigger
 from fsw_bringup_scripts.graph import Probe
 from fsw_plant.contract.runtime import StopFlag, make_executor, spin_until
 from fsw_plant.plant_node import PlantNode
+from fsw_sas.designs import scheduled_law
 from fsw_sas.offline import sampled_loop
 from fsw_sas.sas_node import SasNode
 from fsw_sas.scheduler_node import GainSchedulerNode
@@ -78,7 +78,8 @@ def test_reload_then_loop_matches_offline(ros_context, local):
             Parameter("initial_state", value=x0)])
         nodes += [plant, probe]
         executor.add_node(plant)
-        assert ros_helpers.spin_until(executor, lambda: plant.protocol.finished, 30.0, 0.05), "timed out"
+        assert ros_helpers.spin_until(executor, lambda: plant.protocol.finished, 30.0, 0.05), \
+            "timed out"
         assert ros_helpers.spin_until(
             executor, lambda: len(probe.states) > 500 and len(probe.surfaces) >= 500, 2.0,
             0.05), "timed out"

@@ -137,7 +137,8 @@ def test_random_bad_samples_change_nothing(graph):
         graph.step(k)
         run["k"] = k + 1
         assert spin_until(graph.executor, lambda: _rejected(graph) == run["sent"], 5.0), (
-            _rejected(graph), run["sent"], graph.plant.protocol.rejections.last, graph.sas.protocol.rejections.last)
+            _rejected(graph), run["sent"], graph.plant.protocol.rejections.last,
+            graph.sas.protocol.rejections.last)
 
     started = time.monotonic()
     bad_then_good()

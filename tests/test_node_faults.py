@@ -125,14 +125,16 @@ def test_gust_node_and_scheduler_killed_loop_flies_on(ros_context, capsys):
             detected = time.monotonic() - killed
             k_lost = plant.protocol.k
             assert local.until(lambda: plant.protocol.k > k_lost + 300, 10.0), "did not fly on"
-            assert plant.protocol.timeouts == timeouts  # no lockstep timeout: the plant did not hang
+            # No lockstep timeout: the plant did not hang.
+            assert plant.protocol.timeouts == timeouts
             assert list(sas.get_parameter("gains.G_y").value) == gains  # the last gains
 
             spawned = time.monotonic()
             start(_argv("fsw_gust.gust_node", *gust_params))
             start(_argv("fsw_sas.scheduler_node", "grid_ft_s:=[800.0,1000.0,1200.0]",
                         "velocity_ft_s:=1100.0"))
-            assert local.until(lambda: not plant.protocol.gust_lost and not sas.protocol.command_lost, 30.0)
+            assert local.until(lambda: not plant.protocol.gust_lost
+                               and not sas.protocol.command_lost, 30.0)
             resumed = time.monotonic()
             k_back = plant.protocol.k
             assert local.until(lambda: plant.protocol.k > k_back + 200, 10.0)
@@ -197,7 +199,8 @@ def test_actuator_limits_enforced_and_reported(ros_context):
         graph.step(0)
         asked = graph.surfaces[0][0]
         assert abs(asked) > np.radians(1.0) * 0.9
-        assert graph.plant.plant.v_held[canard] == pytest.approx(np.sign(asked) * np.radians(60) * 1e-3)
+        held = graph.plant.plant.v_held[canard]
+        assert held == pytest.approx(np.sign(asked) * np.radians(60) * 1e-3)
         assert graph.plant.protocol.rate_limited_steps == 1 and graph.sas.protocol.saturated >= 1
         assert graph.sas.set_parameters([Parameter("limits.enabled", value=True)])[0].successful
         for k in range(1, 60):

@@ -2,8 +2,9 @@
 scheduler are refused with the reason in SetParametersResult.reason; the old value stays.
 Reasons follow one convention: a value outside a range declared in the parameter's descriptor
 is refused by rclpy ("out of range Min: ..., Max: ..."), every other rule by the node's spec
-table or its cross-parameter check, naming the parameter. A reload that cannot give gains (no schedule for the velocity, Riccati not solvable) answers
-success = false with the reason and the SAS keeps its gains."""
+table or its cross-parameter check, naming the parameter. A reload that cannot give gains (no
+schedule for the velocity, Riccati not solvable) answers success = false with the reason and
+the SAS keeps its gains."""
 
 from __future__ import annotations
 

@@ -2,9 +2,9 @@
 
 Every node declares its parameters from a tuple of ``ParamSpec`` (``declare``), reads them
 through the specs (``read``: a float parameter given as an integer, ``-p velocity_ft_s:=1000``,
-reads as 1000.0), refuses bad values in one on-set callback (``on_set``; the reason names the
-parameter and the rule, the old value stays) and prints them for ``--help`` (``help_text``).
-The docs' parameter tables are generated from the same specs (``markdown_table``).
+reads as 1000.0) and refuses bad values in one on-set callback (``on_set``; the reason names
+the parameter and the rule, the old value stays). The specs themselves, the ``--help`` text
+and the docs' tables are in ``fsw_plant.contract.param_spec`` (no ROS).
 
 Float parameters are declared with dynamic typing so that integers are accepted; the spec
 checks the type instead. Ranges are also put in the descriptors (``ros2 param describe``
@@ -13,9 +13,7 @@ shows them; rclpy itself refuses an out-of-range double before the callback).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
 
 from rcl_interfaces.msg import (
     FloatingPointRange,
@@ -27,129 +25,28 @@ from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-KINDS = ("bool", "int", "float", "str", "float[]", "str[]")
+from fsw_plant.contract.param_spec import ParamSpec
+
+__all__ = ["ParamSpec", "declare", "descriptor_of", "on_set", "overrides", "raw", "read",
+           "read_all"]
 
 
-def _kind_of(default: object) -> str:
-    if isinstance(default, bool):
-        return "bool"
-    if isinstance(default, int):
-        return "int"
-    if isinstance(default, float):
-        return "float"
-    if isinstance(default, str):
-        return "str"
-    if isinstance(default, list | tuple) and default and all(isinstance(v, str)
-                                                             for v in default):
-        return "str[]"
-    return "float[]"
-
-
-@dataclass(frozen=True)
-class ParamSpec:
-    """One parameter: ``default`` (its type sets the kind unless ``kind`` is given),
-    ``description``, ``unit``, inclusive range ``low``..``high`` or exclusive lower bound
-    ``above`` (numbers, and each element of a float array), ``choices`` (strings), ``length``
-    (arrays), ``read_only`` and ``check`` (an extra rule: value -> reason, '' if fine)."""
-
-    name: str
-    default: object
-    description: str
-    unit: str = ""
-    low: float | None = None
-    high: float | None = None
-    choices: tuple[str, ...] = ()
-    length: int | None = None
-    read_only: bool = False
-    kind: str = ""
-    check: Callable[[object], str] | None = None
-    above: float | None = None
-
-    def __post_init__(self) -> None:
-        if not self.kind:
-            object.__setattr__(self, "kind", _kind_of(self.default))
-        if self.kind not in KINDS:
-            raise ValueError(f"{self.name}: unknown kind {self.kind!r}")
-
-    def coerce(self, value: object) -> object:
-        """``value`` as the spec's kind (ints as floats for float kinds; arrays as lists)."""
-        if self.kind == "float":
-            return float(value)
-        if self.kind == "float[]":
-            return [float(v) for v in value]
-        if self.kind == "str[]":
-            return list(value)
-        return value
-
-    def problem(self, value: object) -> str:
-        """Why ``value`` is not acceptable ('' if it is)."""
-        name, unit = self.name, f" {self.unit}" if self.unit else ""
-        if self.kind == "bool":
-            return "" if isinstance(value, bool) else f"{name} must be true or false"
-        if self.kind == "str":
-            if not isinstance(value, str):
-                return f"{name} must be a string"
-            if self.choices and value not in self.choices:
-                return f"{name} must be one of {', '.join(self.choices)}, got {value!r}"
-        elif self.kind in ("int", "float"):
-            integral = isinstance(value, int) and not isinstance(value, bool)
-            if not (integral or (self.kind == "float" and isinstance(value, float))):
-                what = "an integer" if self.kind == "int" else "a number"
-                return f"{name} must be {what}, got {value!r}"
-            reason = self._range_problem(name, float(value), unit)
-            if reason:
-                return reason
-        else:
-            reason = self._array_problem(value, unit)
-            if reason:
-                return reason
-        return self.check(value) if self.check is not None else ""
-
-    def _range_problem(self, label: str, value: float, unit: str) -> str:
-        if not math.isfinite(value):
-            return f"{label} must be finite, got {value}"
-        if self.above is not None and not value > self.above:
-            return f"{label} must be > {self.above:g}{unit}, got {value:g}"
-        low = -math.inf if self.low is None else self.low
-        high = math.inf if self.high is None else self.high
-        if not low <= value <= high:
-            return f"{label} = {value:g}{unit} is outside [{low:g}, {high:g}]{unit}"
-        return ""
-
-    def _array_problem(self, value: object, unit: str) -> str:
-        name = self.name
-        if isinstance(value, str | bytes) or not hasattr(value, "__len__"):
-            return f"{name} must be a list"
-        values = list(value)
-        if self.length is not None and len(values) != self.length:
-            return f"{name} needs {self.length} values, got {len(values)}"
-        for i, v in enumerate(values):
-            if self.kind == "str[]":
-                if not isinstance(v, str):
-                    return f"{name}[{i}] must be a string"
-                continue
-            if isinstance(v, bool) or not isinstance(v, int | float):
-                return f"{name}[{i}] must be a number, got {v!r}"
-            reason = self._range_problem(f"{name}[{i}]", float(v), unit)
-            if reason:
-                return reason
-        return ""
-
-    def descriptor(self) -> ParameterDescriptor:
-        text = f"{self.description} [{self.unit}]" if self.unit else self.description
-        descriptor = ParameterDescriptor(name=self.name, description=text,
-                                         read_only=self.read_only)
-        if self.choices:
-            descriptor.additional_constraints = f"one of: {', '.join(self.choices)}"
-        if self.kind in ("float", "float[]"):
-            descriptor.dynamic_typing = True
-            if self.kind == "float" and self.low is not None and self.high is not None:
-                descriptor.floating_point_range = [FloatingPointRange(
-                    from_value=float(self.low), to_value=float(self.high), step=0.0)]
-        elif self.kind == "int" and self.low is not None and self.high is not None:
-            descriptor.integer_range = [IntegerRange(from_value=int(self.low),
-                                                     to_value=int(self.high), step=0)]
-        return descriptor
+def descriptor_of(spec: ParamSpec) -> ParameterDescriptor:
+    """The rclpy descriptor of ``spec`` (floats dynamically typed so that integers pass)."""
+    text = f"{spec.description} [{spec.unit}]" if spec.unit else spec.description
+    descriptor = ParameterDescriptor(name=spec.name, description=text,
+                                     read_only=spec.read_only)
+    if spec.choices:
+        descriptor.additional_constraints = f"one of: {', '.join(spec.choices)}"
+    if spec.kind in ("float", "float[]"):
+        descriptor.dynamic_typing = True
+        if spec.kind == "float" and spec.low is not None and spec.high is not None:
+            descriptor.floating_point_range = [FloatingPointRange(
+                from_value=float(spec.low), to_value=float(spec.high), step=0.0)]
+    elif spec.kind == "int" and spec.low is not None and spec.high is not None:
+        descriptor.integer_range = [IntegerRange(from_value=int(spec.low),
+                                                 to_value=int(spec.high), step=0)]
+    return descriptor
 
 
 def declare(node: Node, specs: Sequence[ParamSpec]) -> None:
@@ -157,7 +54,7 @@ def declare(node: Node, specs: Sequence[ParamSpec]) -> None:
     win) and check the values; ValueError naming the first bad parameter and the reason."""
     for spec in specs:
         default = list(spec.default) if spec.kind.endswith("[]") else spec.default
-        descriptor = spec.descriptor()
+        descriptor = descriptor_of(spec)
         if default == []:  # rclpy cannot type an empty list: the array starts unset
             default, descriptor.dynamic_typing = None, True
         node.declare_parameter(spec.name, default, descriptor)
@@ -218,56 +115,6 @@ def on_set(specs: Sequence[ParamSpec],
         return SetParametersResult(successful=True)
 
     return callback
-
-
-def _default_text(spec: ParamSpec) -> str:
-    if spec.kind == "float[]" and not spec.default:
-        return "[] (empty)"
-    if spec.kind == "str":
-        return repr(spec.default)
-    if spec.kind == "float[]":
-        return "[" + ", ".join(f"{v:g}" for v in spec.default) + "]"
-    if spec.kind == "float":
-        return f"{spec.default:g}"
-    return str(spec.default).lower() if spec.kind == "bool" else str(spec.default)
-
-
-def _range_text(spec: ParamSpec) -> str:
-    if spec.choices:
-        return " | ".join(spec.choices)
-    if spec.above is not None:
-        return f"({spec.above:g}, {'inf' if spec.high is None else f'{spec.high:g}'}]"
-    if spec.low is None and spec.high is None:
-        return ""
-    low = "-inf" if spec.low is None else f"{spec.low:g}"
-    high = "inf" if spec.high is None else f"{spec.high:g}"
-    return f"[{low}, {high}]"
-
-
-def help_text(node_name: str, executable: str, specs: Sequence[ParamSpec]) -> str:
-    """What ``<executable> --help`` prints: usage and one line per parameter."""
-    lines = [f"usage: {executable} [--ros-args -p NAME:=VALUE ...]", "",
-             f"Runs the ROS 2 node {node_name}. Parameters (set with -p NAME:=VALUE; "
-             "'ro' = read-only after start):"]
-    width = max(len(spec.name) for spec in specs)
-    for spec in specs:
-        rule = _range_text(spec)
-        unit = f" {spec.unit}" if spec.unit else ""
-        flags = " ro" if spec.read_only else ""
-        lines.append(f"  {spec.name:<{width}}  {spec.kind:<7} default {_default_text(spec)}"
-                     f"{unit}{(' ' + rule) if rule else ''}{flags}: {spec.description}")
-    return "\n".join(lines)
-
-
-def markdown_table(specs: Sequence[ParamSpec]) -> str:
-    """The specs as a Markdown table (name, type, default, unit, range, read-only, meaning)."""
-    rows = ["| name | type | default | unit | range | read-only | description |",
-            "|---|---|---|---|---|---|---|"]
-    for spec in specs:
-        rows.append(f"| `{spec.name}` | {spec.kind} | {_default_text(spec)} | {spec.unit} | "
-                    f"{_range_text(spec)} | {'yes' if spec.read_only else ''} | "
-                    f"{spec.description} |")
-    return "\n".join(rows)
 
 
 def overrides(values: Mapping[str, object]) -> list[Parameter]:

@@ -26,7 +26,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
-from fsw_plant.contract.params import ParamSpec, help_text
+from fsw_plant.contract.param_spec import ParamSpec, help_text
 
 EXECUTORS = ("events", "single")
 

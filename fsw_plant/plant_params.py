@@ -1,0 +1,88 @@
+"""The plant node's parameters: the spec table (``--help`` and docs/parameters.md come from
+it) and the protocol settings, actuator limits and departure bounds they make."""
+
+from __future__ import annotations
+
+from functools import partial
+
+import numpy as np
+
+from fsw_plant.actuators import DEFAULT_LIMITS, ActuatorLimits, limit_values_problem
+from fsw_plant.contract.param_spec import ParamSpec
+from fsw_plant.envelope import DepartureBounds
+from fsw_plant.model import VELOCITY_RANGE
+from fsw_plant.plant_protocol import FAILSAFES, MODES, PlantSettings
+
+NODE_NAME = "fsw_plant"
+_BOUNDS = DepartureBounds()
+SPECS = (
+    ParamSpec("velocity_ft_s", 1000.0, "true airspeed (the paper's unit); settable at run "
+              "time: re-linearized, state kept", "ft/s", *VELOCITY_RANGE),
+    ParamSpec("flexible", True, "true: 6-state model with wing bending; false: rigid 4-state",
+              read_only=True),
+    ParamSpec("dt", 0.001, "sample time", "s", 1e-5, 0.1, read_only=True),
+    ParamSpec("mode", "lockstep", "lockstep (advance when the SAS answered) or realtime "
+              "(wall timer)", choices=MODES, read_only=True),
+    ParamSpec("duration", 0.0, "sim time after which the plant stops stepping; 0 = forever",
+              "s", 0.0, 1e6),
+    ParamSpec("initial_state", [], "x_0 in the paper's units, state order; empty = trim",
+              kind="float[]", read_only=True),
+    ParamSpec("lockstep_timeout", 1.0, "wall time without an answer before a lockstep "
+              "timeout (failsafe, step republished)", "s", 0.01, 3600.0),
+    ParamSpec("expect_gust", False, "do not publish step 0 before a /fsw/gust publisher "
+              "exists", read_only=True),
+    ParamSpec("min_state_subscribers", 0, "do not publish step 0 before /fsw/state has this "
+              "many subscribers (observers such as a recorder miss nothing)", "", 0, 100,
+              read_only=True),
+    ParamSpec("start_delay", 0.2, "wall time between discovering the peers and step 0, so "
+              "that every discovered endpoint is matched", "s", 0.0, 60.0, read_only=True),
+    ParamSpec("exit_at_end", True, "ask the process to exit when duration is reached",
+              read_only=True),
+    ParamSpec("aircraft_file", "", "aircraft JSON (Table 1 data); empty = the packaged file",
+              read_only=True),
+    ParamSpec("parameters_file", "", "fitted model-parameter JSON; empty = the packaged file",
+              read_only=True),
+    ParamSpec("gust_timeout", 0.5, "lockstep: wall time the plant waits for the gust once the "
+              "surfaces are in; then it flies on with no gust until one arrives", "s",
+              0.001, 3600.0),
+    ParamSpec("watchdog_steps", 3, "realtime: consecutive ticks without surfaces before the "
+              "failsafe", "", 1, 1_000_000),
+    ParamSpec("failsafe", "hold", "surfaces while the SAS is silent: hold (last applied) or "
+              "neutral (0)", choices=FAILSAFES),
+    ParamSpec("limits.enabled", False, "clip the applied surfaces to limits.rate, then "
+              "limits.position"),
+    ParamSpec("limits.position", DEFAULT_LIMITS.position.tolist(), "surface position limits "
+              "+- (flaperon, canard)", "rad",
+              check=partial(limit_values_problem, "limits.position")),
+    ParamSpec("limits.rate", DEFAULT_LIMITS.rate.tolist(), "surface rate limits +- "
+              "(flaperon, canard)", "rad/s",
+              check=partial(limit_values_problem, "limits.rate")),
+    ParamSpec("departure.alpha", _BOUNDS.alpha, "|alpha| beyond which the plant stops "
+              "integrating", "rad", 1e-6, 1e6),
+    ParamSpec("departure.q", _BOUNDS.q, "|q| beyond which the plant stops integrating",
+              "rad/s", 1e-6, 1e6),
+    ParamSpec("departure.z_t", _BOUNDS.z_t, "|Z_T| (tip over semispan) beyond which the plant "
+              "stops integrating", "", 1e-6, 1e6),
+)
+
+
+def settings(v: dict[str, object]) -> PlantSettings:
+    """The protocol settings of the parameter values ``v`` (by name, as ``SPECS`` reads them)."""
+    return PlantSettings(mode=v["mode"], lockstep_timeout=v["lockstep_timeout"],
+                         gust_timeout=v["gust_timeout"], watchdog_steps=v["watchdog_steps"],
+                         failsafe=v["failsafe"], start_delay=v["start_delay"],
+                         duration_ns=round(v["duration"] * 1e9))
+
+
+def limits(v: dict[str, object]) -> ActuatorLimits | None:
+    """The actuator limits the plant applies (None: limits off)."""
+    if not v["limits.enabled"]:
+        return None
+    return ActuatorLimits(position=np.array(v["limits.position"]),
+                          rate=np.array(v["limits.rate"]))
+
+
+def bounds(v: dict[str, object]) -> DepartureBounds:
+    """The departure bounds."""
+    return DepartureBounds(alpha=v["departure.alpha"], q=v["departure.q"],
+                           z_t=v["departure.z_t"])
