@@ -1,0 +1,240 @@
+"""The plant's stepping protocol as a plain object, case by case, with a fake clock (no ROS)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fsw_plant.actuators import DEFAULT_LIMITS
+from fsw_plant.contract.checks import Rejection
+from fsw_plant.plant_protocol import (
+    Finished,
+    Log,
+    PlantProtocol,
+    PlantSettings,
+    Publish,
+    Report,
+    StartTicker,
+    StopTimers,
+)
+from fsw_plant.sampled_plant import SampledPlant
+
+DT = 0.001
+DT_NS = 1_000_000
+
+
+class World:
+    """A fake wall clock, the peers the plant is still missing, and whether a gust source
+    exists: what the node would answer to the protocol's questions."""
+
+    def __init__(self) -> None:
+        self.now = 100.0
+        self.missing: list[str] = ["a /fsw/surfaces publisher"]
+        self.gust = False
+
+    def clock(self) -> float:
+        return self.now
+
+
+def make(world: World, **settings) -> PlantProtocol:
+    plant = SampledPlant(1000.0, DT, x0=np.array([0.0, 0.01, 0.0, 0.0, 0.0, 0.0]))
+    values = {"start_delay": 0.2, "lockstep_timeout": 1.0, "gust_timeout": 0.5, **settings}
+    return PlantProtocol(plant, PlantSettings(**values), world.clock, lambda: world.missing,
+                         lambda: world.gust)
+
+
+def started(world: World, **settings) -> PlantProtocol:
+    protocol = make(world, **settings)
+    world.missing = []
+    assert protocol.on_tick() == []
+    world.now += 0.2
+    actions = protocol.on_tick()
+    assert Publish(0) in actions and protocol.started
+    return protocol
+
+
+def surfaces(protocol: PlantProtocol, k: int, canard: float = 0.001) -> list:
+    return protocol.on_surfaces(*divmod(k * DT_NS, 1_000_000_000), ("canard",), (canard,))
+
+
+def gust(protocol: PlantProtocol, k: int, ft_s: float = 0.0) -> list:
+    return protocol.on_gust(*divmod(k * DT_NS, 1_000_000_000), ft_s)
+
+
+def kinds(actions: list) -> list[type]:
+    return [type(a) for a in actions]
+
+
+def test_step_zero_waits_for_the_peers_and_the_start_delay():
+    world = World()
+    protocol = make(world)
+    for _ in range(5):
+        world.now += 0.1
+        assert protocol.on_tick() == []
+    world.missing = []
+    assert protocol.on_tick() == []          # ready, the start delay begins now
+    world.now += 0.15
+    assert protocol.on_tick() == []
+    world.missing = ["a /fsw/measurements subscriber"]  # a peer goes away: the delay restarts
+    world.now += 0.1
+    assert protocol.on_tick() == []
+    world.missing = []
+    assert protocol.on_tick() == []
+    world.now += 0.2
+    assert protocol.on_tick() == [Publish(0)]
+    assert protocol.started and protocol.k == 0
+
+
+def test_surfaces_before_the_start_are_ignored_in_lockstep():
+    world = World()
+    protocol = make(world)
+    assert surfaces(protocol, 0) == [] and protocol.k == 0
+
+
+def test_start_timeout_is_reported_while_peers_stay_missing():
+    world = World()
+    protocol = make(world)
+    world.now += 1.0
+    actions = protocol.on_tick()
+    assert kinds(actions) == [Log, Report] and actions[0].level == "error"
+    assert "still waiting for a /fsw/surfaces publisher" in actions[0].text
+    assert protocol.timeouts == 1
+
+
+def test_lockstep_advances_on_the_surfaces_of_the_current_step_exactly():
+    world = World()
+    protocol = started(world)
+    reference = SampledPlant(1000.0, DT, x0=protocol.plant.x.copy())
+    for k in range(50):
+        canard = 0.001 * np.sin(0.1 * k)
+        assert surfaces(protocol, k, canard) == [Publish(k + 1)]
+        reference.step(np.array([0.0, canard]), 0.0)
+    np.testing.assert_array_equal(protocol.plant.x, reference.x)
+    assert protocol.k == 50 and protocol.timeouts == 0
+
+
+def test_stamps_other_than_the_current_step_are_rejected():
+    world = World()
+    protocol = started(world)
+    surfaces(protocol, 0)
+    for k, kind in ((0, "past"), (5, "future")):
+        actions = surfaces(protocol, k)
+        assert kinds(actions) == [Log] and kind in actions[0].text and protocol.k == 1
+    assert protocol.rejections.by_kind("/fsw/surfaces") == {
+        "malformed": 0, "non_finite": 0, "negative_time": 0, "past": 1, "future": 1}
+    bad = protocol.on_surfaces(0, 2_000_000_000, ("canard",), (0.0,))
+    assert kinds(bad) == [Log] and protocol.rejections.by_kind("/fsw/surfaces")[
+        "malformed"] == 1
+    protocol.reject("/fsw/gust", Rejection("non_finite", "vector[2] is nan"))
+    assert protocol.rejections.total == 4
+
+
+def test_with_a_gust_source_the_step_waits_for_the_gust():
+    world = World()
+    protocol = started(world)
+    world.gust = True
+    assert surfaces(protocol, 0) == []          # surfaces in, gust missing: wait
+    assert gust(protocol, 0, 8.73) == [Publish(1)]
+    assert protocol.plant.v_held[2] == 8.73
+    assert gust(protocol, 1, 1.0) == [] and surfaces(protocol, 1) == [Publish(2)]
+
+
+def test_gust_loss_flies_on_without_gust_and_the_gust_comes_back():
+    world = World()
+    protocol = started(world)
+    world.gust = True
+    surfaces(protocol, 0)
+    world.now += 0.4
+    assert protocol.on_tick() == []
+    world.now += 0.2                            # 0.6 s > gust_timeout 0.5 s
+    actions = protocol.on_tick()
+    assert kinds(actions) == [Log, Publish] and protocol.gust_lost and protocol.k == 1
+    assert protocol.plant.v_held[2] == 0.0
+    assert surfaces(protocol, 1) == [Publish(2)]   # no longer waits for a gust
+    back = gust(protocol, 2, 2.0)
+    assert kinds(back) == [Log] and "gust back" in back[0].text and not protocol.gust_lost
+    assert surfaces(protocol, 2) == [Publish(3)]
+    assert protocol.gust_losses == 1
+
+
+@pytest.mark.parametrize("failsafe", ["hold", "neutral"])
+def test_lockstep_timeout_engages_the_failsafe_and_the_sas_resumes(failsafe):
+    world = World()
+    protocol = started(world, failsafe=failsafe)
+    surfaces(protocol, 0, canard=0.002)
+    world.now += 1.0
+    actions = protocol.on_tick()
+    assert kinds(actions) == [Log, Log, Report, Publish]
+    assert actions[-1] == Publish(1)            # the same step again, not advanced
+    assert protocol.failsafe_active and protocol.timeouts == 1 and protocol.k == 1
+    held = 0.002 if failsafe == "hold" else 0.0
+    assert protocol.plant.held_surfaces()[1] == held
+    assert protocol.status()[0] == "error"
+    world.now += 0.3
+    actions = surfaces(protocol, 1)
+    assert kinds(actions) == [Log, Publish] and "after 0.300 s of failsafe" in actions[0].text
+    assert not protocol.failsafe_active and protocol.recoveries == [pytest.approx(0.3)]
+
+
+def test_departure_stops_the_integration_and_keeps_the_last_state():
+    world = World()
+    protocol = started(world)
+    before = protocol.plant.x.copy()
+    actions = surfaces(protocol, 0, canard=1e6)
+    assert kinds(actions) == [Log, StopTimers, Report, Finished]
+    assert "departure at t = 0.001000 s (step 1)" in protocol.departed
+    assert protocol.finished and protocol.k == 0
+    np.testing.assert_array_equal(protocol.plant.x, before)
+    assert surfaces(protocol, 0) == [] and protocol.on_tick() == []
+    assert protocol.status() == ("error", protocol.departed)
+
+
+def test_the_duration_ends_the_run_after_publishing_the_last_sample():
+    world = World()
+    protocol = started(world, duration_ns=3 * DT_NS)
+    surfaces(protocol, 0)
+    surfaces(protocol, 1)
+    actions = surfaces(protocol, 2)
+    assert kinds(actions) == [Publish, Log, StopTimers, Report, Finished]
+    assert actions[-1] == Finished("duration") and protocol.k == 3
+
+
+def test_actuator_limits_are_counted():
+    world = World()
+    protocol = started(world)
+    protocol.plant.limits = DEFAULT_LIMITS
+    surfaces(protocol, 0, canard=0.1)           # 0.1 rad in 1 ms is far above 60 deg/s
+    assert protocol.plant.held_surfaces()[1] == pytest.approx(np.radians(60.0) * DT)
+    assert protocol.rate_limited_steps == 1 and protocol.position_limited_steps == 0
+    assert protocol.status() == ("warn", "actuator limits active on 1 steps")
+    assert protocol.status()[0] == "ok"
+
+
+def test_realtime_ticks_fly_the_last_surfaces_count_missed_and_late():
+    world = World()
+    protocol = make(world, mode="realtime", watchdog_steps=3)
+    world.missing = []
+    protocol.on_tick()
+    world.now += 0.2
+    actions = protocol.on_tick()
+    assert actions == [StartTicker(DT), Publish(0)]
+    assert surfaces(protocol, 0, 0.003) == []   # stored for the next tick
+    assert protocol.on_tick() == [Publish(1)] and protocol.plant.held_surfaces()[1] == 0.003
+    assert protocol.on_tick() == [Publish(2)]   # no surfaces for step 1: missed, held
+    assert protocol.missed == 1 and protocol.plant.held_surfaces()[1] == 0.003
+    assert surfaces(protocol, 1) == [] and protocol.late == 1
+    protocol.on_tick()
+    actions = protocol.on_tick()                # third tick in a row without surfaces
+    assert "SAS silent: 3 ticks" in actions[0].text and protocol.failsafe_active
+    assert surfaces(protocol, 4) == []
+    actions = protocol.on_tick()
+    assert kinds(actions) == [Log, Publish] and not protocol.failsafe_active
+
+
+def test_latency_is_measured_from_publish_to_surfaces():
+    world = World()
+    protocol = started(world)
+    world.now += 0.00025
+    surfaces(protocol, 0)
+    assert protocol.latencies.count == 1
+    assert protocol.latencies.max == pytest.approx(0.00025)
