@@ -6,6 +6,9 @@ import argparse
 import sys
 from typing import NoReturn
 
+#: The nodes a graph run can start (fsw_bringup_scripts.graph builds them).
+NODES = ("plant", "sas", "injector", "gust", "scheduler")
+
 
 class OneLineArgumentParser(argparse.ArgumentParser):
     """``ArgumentParser`` whose errors are one line, ``PROG: error: MESSAGE``, exit code 2."""

@@ -31,17 +31,15 @@ import shutil
 import sys
 import time
 from pathlib import Path
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-from fsw_bringup_scripts.graph import GraphConfig
-from fsw_bringup_scripts.graph_bag import read_samples, run_recorded
-from fsw_plant.contract.units import gust_to_si
 from fsw_plant.paper import SHARP_GUST_FT_S
-from fsw_sas.control_law import ControlLaw
-from fsw_sas.designs import design_law
-from fsw_sas.offline import Reference, continuous_impulse, continuous_initial, sampled_loop
+
+if TYPE_CHECKING:
+    from fsw_sas.control_law import ControlLaw
+    from fsw_sas.offline import Reference
 
 GUSTS = ("step", "initial", "pulse")
 #: Start of the second window of the comparison with continuous time, s: the step gust's
@@ -98,6 +96,8 @@ def summary(rec: Samples, velocity_ft_s: float, gains: ControlLaw,
             gust: str) -> tuple[dict[str, float], Reference]:
     """Peaks, settling time, RMS surfaces, differences from the offline responses; and the
     continuous-time reference (alpha relative to the air for the step gust)."""
+    from fsw_sas.offline import continuous_impulse, continuous_initial, sampled_loop
+
     n = len(rec.t) - 1
     dt = float(rec.t[1] - rec.t[0])
     w = gust_sequence(gust, n)
@@ -163,6 +163,10 @@ def fly(velocity_ft_s: float, gains: ControlLaw, gust: str, duration: float, dt:
         executor: str, bag: Path, storage: str = "mcap", quiet: bool = False) -> dict[str, int]:
     """Run the lockstep graph once in this process, recorded to ``bag``; returns the
     recorder's message counts by topic."""
+    from fsw_bringup_scripts.graph import GraphConfig
+    from fsw_bringup_scripts.graph_bag import run_recorded
+    from fsw_plant.contract.units import gust_to_si
+
     x0 = [0.0] * 6
     if gust == "initial":
         x0[1] = SHARP_GUST_FT_S / velocity_ft_s
@@ -204,6 +208,9 @@ def main(argv: list[str] | None = None) -> int:
     png, bag = out / "fsw_demo_fig12.png", out / "fsw_demo_bag"
     if bag.exists():
         shutil.rmtree(bag)
+    from fsw_bringup_scripts.graph_bag import read_samples
+    from fsw_sas.designs import design_law
+
     gains = design_law(1000.0, flexible=True)
     print(f"gains: {gains.description}; measurements {', '.join(gains.measurements)}")
     print(f"gust: {describe_gust(args.gust, 1000.0, args.duration + args.dt)}")

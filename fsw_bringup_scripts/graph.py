@@ -21,6 +21,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
+from fsw_bringup_scripts.cli import NODES
 from fsw_bringup_scripts.injector import Injection, InjectorNode
 from fsw_plant.contract import topics
 from fsw_plant.contract.runtime import StopFlag, make_executor, spin_until
@@ -28,8 +29,6 @@ from fsw_plant.contract.units import from_si, stamp_ns
 from fsw_plant.plant_node import PlantNode
 from fsw_sas.control_law import ControlLaw
 from fsw_sas.sas_node import SasNode
-
-NODES = ("plant", "sas", "injector", "gust", "scheduler")
 
 
 @dataclass

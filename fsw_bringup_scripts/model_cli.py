@@ -19,11 +19,9 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-import scipy.io
 
 from fsw_plant.model import DISTURBANCES, SURFACES, VELOCITY_RANGE, linearize
 from fsw_plant.names import indices
-from fsw_sas.eigen import eigen_table, format_table
 
 EXPORT_FORMATS = (".json", ".npz", ".mat")
 
@@ -108,11 +106,15 @@ def write_model(doc: dict, path: Path) -> None:
         with path.open("wb") as fh:
             np.savez(fh, **{k: np.asarray(v) for k, v in doc.items()})
     else:
+        import scipy.io  # on use: --help stays fast
+
         scipy.io.savemat(path, {k: np.array(v, dtype=object) if isinstance(v, list) else v
                                 for k, v in doc.items()})
 
 
 def _eig(args) -> None:
+    from fsw_sas.eigen import eigen_table, format_table
+
     model = "rigid" if args.rigid else "flexible"
     for v in args.velocity:
         plant = linearize(v, flexible=not args.rigid)

@@ -19,22 +19,14 @@ from __future__ import annotations
 
 import argparse
 import time
-
-import rclpy
-from rclpy.context import Context
-from rclpy.node import Node
-from rclpy.parameter import Parameter
-from std_srvs.srv import Trigger
+from typing import TYPE_CHECKING
 
 from fsw_bringup_scripts.demo import summary
-from fsw_bringup_scripts.graph import GraphConfig, Probe
-from fsw_plant.contract.runtime import make_executor
 from fsw_plant.paper import SHARP_GUST_FT_S
-from fsw_plant.plant_node import PlantNode
-from fsw_sas.control_law import GAIN_PARAMETERS, ControlLaw
-from fsw_sas.designs import design_law
-from fsw_sas.sas_node import SasNode
-from fsw_sas.scheduler_node import GainSchedulerNode
+
+if TYPE_CHECKING:
+    from fsw_sas.control_law import ControlLaw
+    from fsw_sas.sas_node import SasNode
 
 
 def _spin_until(executor, done, timeout: float, what: str) -> None:
@@ -46,12 +38,28 @@ def _spin_until(executor, done, timeout: float, what: str) -> None:
 
 
 def _law_of(sas: SasNode) -> ControlLaw:
+    from fsw_sas.control_law import GAIN_PARAMETERS, ControlLaw
+
     return ControlLaw.from_parameters({k: sas.get_parameter(k).value for k in GAIN_PARAMETERS})
 
 
 def fly_with_reload(velocity_ft_s: float, duration: float, reload: bool, executor_kind: str,
                     flexible_design: bool = False):
     """One lockstep run at ``velocity_ft_s``; with ``reload``, call the scheduler first."""
+    # The graph is imported here, not at the top: --help and argument errors answer at once.
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+    from std_srvs.srv import Trigger
+
+    from fsw_bringup_scripts.graph import GraphConfig, Probe
+    from fsw_plant.contract.runtime import make_executor
+    from fsw_plant.plant_node import PlantNode
+    from fsw_sas.designs import design_law
+    from fsw_sas.sas_node import SasNode
+    from fsw_sas.scheduler_node import GainSchedulerNode
+
     context = Context()
     rclpy.init(context=context)
     executor = make_executor(executor_kind, context)

@@ -15,13 +15,13 @@ import argparse
 import signal
 import subprocess
 import sys
+from typing import TYPE_CHECKING
 
-from fsw_bringup_scripts.graph import NODES, GraphConfig, make_factories
-from fsw_bringup_scripts.injector import pulse
-from fsw_bringup_scripts.record import GRAPH_TOPICS, BagRecorder, open_writer
+from fsw_bringup_scripts.cli import NODES
 from fsw_plant.contract.runtime import EXECUTORS, run
-from fsw_plant.contract.units import gust_to_si
-from fsw_sas.designs import design_law
+
+if TYPE_CHECKING:
+    from fsw_bringup_scripts.graph import GraphConfig
 
 #: Wall time the recording process keeps spinning after the stop (last samples), s.
 DRAIN_S = 0.2
@@ -59,6 +59,12 @@ def parser() -> argparse.ArgumentParser:
 
 
 def config_from(args: argparse.Namespace, graph: list[str]) -> GraphConfig:
+    """The graph configuration of the parsed arguments (``graph``: every node of the run)."""
+    from fsw_bringup_scripts.graph import GraphConfig
+    from fsw_bringup_scripts.injector import pulse
+    from fsw_plant.contract.units import gust_to_si
+    from fsw_sas.designs import design_law
+
     flexible = not args.rigid
     x0 = [0.0] * (6 if flexible else 4)
     x0[1] = args.alpha0
@@ -126,6 +132,10 @@ def main(argv: list[str] | None = None) -> int:
         if args.bag:
             parser().error("--bag needs --processes one")
         return run_per_node(nodes, argv)
+    # The graph is imported only now: --help and argument errors answer at once.
+    from fsw_bringup_scripts.graph import make_factories
+    from fsw_bringup_scripts.record import GRAPH_TOPICS, BagRecorder, open_writer
+
     config = config_from(args, args.graph.split(",") if args.graph else nodes)
     local: dict = {}
     factories = make_factories(config, tuple(nodes), local)

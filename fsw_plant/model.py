@@ -18,14 +18,17 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 
 from fsw_plant.aircraft import Aircraft, load_aircraft
 from fsw_plant.geometry import DEFAULT_STRIPS, Layout, build_layout
 from fsw_plant.modes import MODE_STATES, ModalModel, assemble_modes
 from fsw_plant.parameters import ModelParameters, load_parameters
+
+if TYPE_CHECKING:
+    import control
 
 #: Sea-level air density, slug/ft^3 (ISA).
 RHO_SEA_LEVEL = 0.0023769
@@ -270,6 +273,8 @@ def linearize(
                         parameters=parameters, strips=strips,
                         sensor_elastic_rotation=sensor_elastic_rotation)
     A, B, C, D = batch_matrices(coef, velocity)
+    import control  # on first use: ~1 s to import (fsw_plant.linear_model does without)
+
     return control.ss(A[0], B[0], C[0], D[0], states=list(coef.states), inputs=list(INPUTS),
                       outputs=list(coef.outputs), name=f"fsw_{round(velocity)}")
 

@@ -25,7 +25,8 @@ import scipy.linalg
 from fsw_plant.actuators import ActuatorLimits, apply_limits
 from fsw_plant.aircraft import Aircraft
 from fsw_plant.envelope import DepartureBounds, departure
-from fsw_plant.model import INPUTS, SURFACES, linearize
+from fsw_plant.linear_model import linear_model
+from fsw_plant.model import INPUTS, SURFACES
 from fsw_plant.parameters import ModelParameters
 
 GUST_COLUMN = INPUTS.index("gust")
@@ -86,8 +87,8 @@ class SampledPlant:
 
     def relinearize(self, velocity_ft_s: float) -> None:
         """Linearize and discretize again at ``velocity_ft_s`` (ft/s); the state is kept."""
-        model = linearize(float(velocity_ft_s), flexible=self.flexible, aircraft=self.aircraft,
-                          parameters=self.parameters)
+        model = linear_model(velocity_ft_s, flexible=self.flexible, aircraft=self.aircraft,
+                             parameters=self.parameters)
         self.velocity_ft_s = float(velocity_ft_s)
         self.states = tuple(model.state_labels)
         self.outputs = tuple(model.output_labels)

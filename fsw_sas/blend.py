@@ -9,12 +9,15 @@ fraction of a fine grid: a blend whose path passes through an unstable frozen lo
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 
 from fsw_sas.control_law import ControlLaw
-from fsw_sas.implementation import output_feedback_loop
+from fsw_sas.implementation import output_feedback_matrix
+
+if TYPE_CHECKING:
+    import control
 
 #: Fractions at which the frozen loop of a blend path is checked.
 CHECK_FRACTIONS = np.linspace(0.0, 1.0, 41)
@@ -47,7 +50,7 @@ def check_blend(plant: control.StateSpace, old: ControlLaw, new: ControlLaw,
                 fractions: np.ndarray = CHECK_FRACTIONS) -> BlendCheck:
     """Largest real part of the frozen closed loop (1/s) along the blend path on ``plant``."""
     worst = np.array([np.max(np.linalg.eigvals(
-        output_feedback_loop(plant, old.blend(new, s)).A).real) for s in fractions])
+        output_feedback_matrix(plant, old.blend(new, s))).real) for s in fractions])
     return BlendCheck(np.asarray(fractions, dtype=float), worst)
 
 

@@ -8,7 +8,7 @@ which C is square. Every law carries the surface feedthrough of its design model
 
 from __future__ import annotations
 
-from fsw_plant.model import linearize
+from fsw_plant.linear_model import linear_model
 from fsw_sas.control_law import ControlLaw
 from fsw_sas.implementation import output_feedback_law
 from fsw_sas.schedule import GainSchedule
@@ -28,7 +28,7 @@ def design_law(velocity_ft_s: float = 1000.0, *, flexible: bool = False, rho: fl
     """The output-feedback law designed at ``velocity_ft_s`` (default: the paper's 1000 ft/s
     canard design on the rigid model through the four measurements; ``flexible``: the flexible
     model through its six outputs). ``tau_n`` None: the fitted stick time constant."""
-    plant = linearize(float(velocity_ft_s), flexible=flexible)
+    plant = linear_model(velocity_ft_s, flexible=flexible)
     design = synthesize(plant, rho=rho, gamma=gamma, beta=beta, tau_n=tau_n,
                         velocity=float(velocity_ft_s))
     return output_feedback_law(design, plant, tuple(plant.output_labels), describe(

@@ -14,13 +14,17 @@ u = G_y y + G_thetac,y theta_c with y = C x + D u (+ D_gust w) gives Eqs. (9)/(1
 
 from __future__ import annotations
 
-import control
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from fsw_plant.model import DISTURBANCES, MEASUREMENTS
 from fsw_plant.names import indices
 from fsw_sas.control_law import ControlLaw
 from fsw_sas.synthesis import STICK_STATE, Design
+
+if TYPE_CHECKING:
+    import control
 
 
 class ImplementationError(ValueError):
@@ -114,6 +118,8 @@ def _closed_system(plant, surfaces, K_x, K_w, K_c, name):
     C_cl = np.vstack([C + Ds @ K_x, K_x])
     D_cl = np.vstack([np.hstack([Ds @ K_c[:, None], Dw + Ds @ K_w]),
                       np.hstack([K_c[:, None], K_w])])
+    import control  # on first use: it costs about 1 s to import
+
     return control.ss(A_cl, B_cl, C_cl, D_cl, states=list(plant.state_labels),
                       inputs=[STICK_STATE, *DISTURBANCES],
                       outputs=[*plant.output_labels, *surfaces], name=name)
@@ -133,12 +139,24 @@ def state_feedback_loop(plant: control.StateSpace, design: Design) -> control.St
                           design.G_thetac, "state_feedback")
 
 
-def output_feedback_loop(plant: control.StateSpace, law: ControlLaw) -> control.StateSpace:
-    """Eqs. (9)/(12): the continuous output-feedback law on ``plant`` (any velocity, rigid or
-    flexible; the law's D_m plays no part: the loop is solved with the plant's own D)."""
+def _output_feedback_state_gains(plant, law: ControlLaw
+                                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     rows = _rows(plant, law.measurements)
     cols = _columns(plant, law.surfaces)
     w_cols = _columns(plant, DISTURBANCES)
     C, Ds, Dw = plant.C[rows], plant.D[np.ix_(rows, cols)], plant.D[np.ix_(rows, w_cols)]
-    K_x, K_w, K_c = output_feedback_gains(law.G_y, law.G_thetac, C, Ds, Dw)
+    return output_feedback_gains(law.G_y, law.G_thetac, C, Ds, Dw)
+
+
+def output_feedback_matrix(plant, law: ControlLaw) -> np.ndarray:
+    """The closed-loop A + B_s K_x of Eqs. (9)/(12) (numpy only): ``plant`` is a named model,
+    a ``control.StateSpace`` or a ``fsw_plant.linear_model.LinearModel``."""
+    K_x, _, _ = _output_feedback_state_gains(plant, law)
+    return np.asarray(plant.A) + np.asarray(plant.B)[:, _columns(plant, law.surfaces)] @ K_x
+
+
+def output_feedback_loop(plant: control.StateSpace, law: ControlLaw) -> control.StateSpace:
+    """Eqs. (9)/(12): the continuous output-feedback law on ``plant`` (any velocity, rigid or
+    flexible; the law's D_m plays no part: the loop is solved with the plant's own D)."""
+    K_x, K_w, K_c = _output_feedback_state_gains(plant, law)
     return _closed_system(plant, law.surfaces, K_x, K_w, K_c, "output_feedback")

@@ -21,8 +21,8 @@ covariance solves P = F P F^T + g g^T var(e).
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 import scipy.linalg
 
@@ -30,6 +30,9 @@ from fsw_plant.paper import STICK_VARIANCE
 from fsw_plant.parameters import load_parameters
 from fsw_sas.control_law import ControlLaw
 from fsw_sas.synthesis import STICK_STATE
+
+if TYPE_CHECKING:
+    import control
 
 
 def stick_augmented(A: np.ndarray, b_stick: np.ndarray, C: np.ndarray, d_stick: np.ndarray,

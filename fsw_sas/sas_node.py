@@ -20,7 +20,6 @@ from __future__ import annotations
 import time
 from functools import lru_cache, partial
 
-import control
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TwistStamped
 from rclpy.context import Context
@@ -42,7 +41,8 @@ from fsw_plant.contract.param_spec import ParamSpec
 from fsw_plant.contract.runtime import StopFlag, node_main
 from fsw_plant.contract.units import from_si, to_si
 from fsw_plant.contract.wire import JointStateReader, JointStateWriter, VectorReader, WireError
-from fsw_plant.model import VELOCITY_RANGE, linearize
+from fsw_plant.linear_model import LinearModel, linear_model
+from fsw_plant.model import VELOCITY_RANGE
 from fsw_sas.blend import BlendRefusedError, require_stable_blend
 from fsw_sas.control_law import GAIN_PARAMETERS, KNOWN_SIGNALS, ControlLaw, LawError
 from fsw_sas.designs import design_law
@@ -95,8 +95,8 @@ def specs() -> tuple[ParamSpec, ...]:
 
 
 @lru_cache(maxsize=16)
-def _frozen_plant(velocity_ft_s: float) -> control.StateSpace:
-    return linearize(velocity_ft_s, flexible=True)
+def _frozen_plant(velocity_ft_s: float) -> LinearModel:
+    return linear_model(velocity_ft_s, flexible=True)
 
 
 def _settings(v: dict[str, object]) -> SasSettings:

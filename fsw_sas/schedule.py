@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from fsw_plant.linear_model import linear_model
 from fsw_plant.model import MEASUREMENTS, SURFACES, linearize, linearize_batch, output_names
 from fsw_plant.names import indices
 from fsw_plant.parameters import load_parameters
@@ -69,7 +70,7 @@ class GainSchedule:
         w = (velocity - v[k]) / (v[k + 1] - v[k])
         G_y = (1.0 - w) * self.G_y[k] + w * self.G_y[k + 1]
         G_c = (1.0 - w) * self.G_thetac[k] + w * self.G_thetac[k + 1]
-        plant = linearize(float(velocity), flexible=self.flexible)
+        plant = linear_model(velocity, flexible=self.flexible)
         rows = indices(plant.output_labels, self.outputs, "output")
         cols = indices(plant.input_labels, self.surfaces, "input")
         return ControlLaw(self.surfaces, self.outputs, G_y, G_c,

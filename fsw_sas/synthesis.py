@@ -14,13 +14,15 @@ input set is reduced rather than given a tiny weight.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
-import scipy.linalg
 
 from fsw_plant.names import indices
 from fsw_plant.parameters import load_parameters
+
+if TYPE_CHECKING:
+    import control
 
 STICK_STATE = "theta_c"
 
@@ -130,6 +132,8 @@ def synthesize(
     A_aug, B_aug, Q, R = augmented_problem(plant.A, plant.B[:, cols], states.index("q"),
                                            tau_n, weights, rho)
     try:
+        import scipy.linalg  # on first use: the node processes start faster without it
+
         P = scipy.linalg.solve_continuous_are(A_aug, B_aug, Q, R)
     except (np.linalg.LinAlgError, ValueError) as err:
         raise SynthesisError(f"Riccati equation not solvable: {err}") from None
