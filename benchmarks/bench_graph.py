@@ -3,7 +3,7 @@
     python benchmarks/bench_graph.py [--steps 20000] [--repeats 3] [--realtime-seconds 30]
                                      [--executor events]
 
-Ceiling (DESIGN.md): a bare 3-hop JointState chain plant -> injector -> controller -> plant
+Ceiling: a bare 3-hop JointState chain plant -> injector -> controller -> plant
 (one message per hop, no model, a new message object per hop), same executor, in one process
 and in three processes. Beside it, for reference, the same chain relaying serialized messages
 (raw subscriptions, bytes published as received): what the transport alone costs, the floor

@@ -34,7 +34,8 @@ sign misprint. These gains are reported but not used for fitting or tests.
 
 NOTES = """\
 **Misprints and modelling choices.**
-- Table 3's pitch-rate gain is printed -3.144; it is -0.3144 (DESIGN.md).
+- Table 3's pitch-rate gain is printed -3.144; it is -0.3144 (with -3.144 no physical plant
+  makes the printed gains optimal).
 - Eq. (3) is used with the stable sign, d(delta_s)/dt = -delta_s/tau_n + v; tau_n is fitted
   (Table 3's stick gain) to {tau:.3f} s.
 - Table 5's flaperon-only u0 gain is printed -3.84e-1; ours is -3.87e-2: a factor 10,

@@ -80,7 +80,7 @@ def compute(tau_n: float | None = None) -> dict:
     rigid_design, rigid = d["rigid"]
     t3 = paper.TABLE3
     for state, value in t3["gains"].items():
-        note = "printed -3.144 (misprint, DESIGN.md)" if state == "q" else ""
+        note = "printed -3.144 (misprint, docs/paper.md)" if state == "q" else ""
         add(f"table3.gains.{state}", value, rigid_design.gain("canard", state), note)
     roots = _named_roots(rigid_design.closed_loop_eigenvalues)
     add("table3.eigenvalues.short_period_fast", t3["eigenvalues"][0], roots["fast"])

@@ -1,8 +1,8 @@
-"""The paper's published numbers (Tables 3-6), with the misprint corrections of DESIGN.md.
+"""The paper's published numbers (Tables 3-6), with the misprint corrections of docs/paper.md.
 
 Keys are the ones used by the fit, the report and tables.json. Complex eigenvalues are listed
 by their upper-half-plane member. Table 3's pitch-rate gain is printed -3.144; it is -0.3144
-(DESIGN.md: with -3.144 no physical plant makes the printed gains optimal).
+(docs/paper.md: with -3.144 no physical plant makes the printed gains optimal).
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 The plant is augmented with the pilot stick, a stable first-order Gauss-Markov process
 ``d(delta_s)/dt = -delta_s / tau_n + v`` (the paper's Eq. 3 prints +1/tau_n: a misprint;
-see DESIGN.md), whose value is the commanded pitch rate theta_c_dot. The cost is
+see docs/paper.md), whose value is the commanded pitch rate theta_c_dot. The cost is
 
     J = E[(q - q_c)^2 + rho (gamma delta_a^2 + beta delta_c^2)]
 

@@ -133,7 +133,7 @@ def _default_text(spec: ParamSpec) -> str:
 
 def _range_text(spec: ParamSpec) -> str:
     if spec.choices:
-        return " | ".join(spec.choices)
+        return "one of " + ", ".join(spec.choices)
     if spec.above is not None:
         return f"({spec.above:g}, {'inf' if spec.high is None else f'{spec.high:g}'}]"
     if spec.low is None and spec.high is None:
