@@ -37,20 +37,17 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import signal
 import sys
 import time
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import FrameType
 
-import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.context import Context
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rosbags.interfaces import (
     Connection,
     Qos,
@@ -67,27 +64,22 @@ from rosbags.typesys import Stores, get_typestore
 from rosbags.typesys.store import Typestore
 
 from fsw_bringup_scripts.cli import OneLineArgumentParser
+from fsw_plant.contract import topics
+from fsw_plant.contract.diagnostics import diagnostic_array
+from fsw_plant.contract.runtime import StopFlag, make_executor, run, spin_until
 
 #: Topics recorded besides every /fsw/* topic.
-BASE_TOPICS = ("/clock", "/diagnostics", "/parameter_events")
+BASE_TOPICS = (topics.CLOCK, topics.DIAGNOSTICS, topics.PARAMETER_EVENTS)
 FSW_PREFIX = "/fsw/"
 STORAGE_PLUGINS = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
-#: History depth of the recorder's subscriptions (deep, so bursts are not dropped).
-SUBSCRIPTION_DEPTH = 1000
+#: History depth of the recorder's subscriptions: the graph's own (deep, so bursts are kept).
+SUBSCRIPTION_DEPTH = topics.DATA_DEPTH
 #: Default period of pushing written messages to the operating system, s (steady time).
 FLUSH_PERIOD = 0.5
-#: Subscription QoS of the topics subscribed before their publishers exist.
-EXPECTED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=SUBSCRIPTION_DEPTH,
-                          reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.VOLATILE)
+#: Subscription QoS of the topics subscribed before their publishers exist: the graph's.
+EXPECTED_QOS = topics.DATA_QOS
 #: The node graph's sample topics and their types (``expected_topics`` of a graph recorder).
-GRAPH_TOPICS = {
-    "/fsw/state": "sensor_msgs/msg/JointState",
-    "/fsw/measurements": "sensor_msgs/msg/JointState",
-    "/fsw/surfaces": "sensor_msgs/msg/JointState",
-    "/fsw/gust": "geometry_msgs/msg/Vector3Stamped",
-    "/fsw/pitch_rate_command": "geometry_msgs/msg/TwistStamped",
-}
+GRAPH_TOPICS = {topic: topics.type_name(topic) for topic in topics.STEP_TOPICS}
 
 
 def _qos_time(duration) -> QosTime:
@@ -193,10 +185,18 @@ class BagRecorder(Node):
         for topic, msgtype in self._expected.items():
             self._subscribe(topic, msgtype, None)
         self._discover()
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._discovery_timer = self.create_timer(discovery_period, self._discover)
-        self._flush_timer = self.create_timer(
-            flush_period, self.flush, clock=Clock(clock_type=ClockType.STEADY_TIME)
-        )
+        self._flush_timer = self.create_timer(flush_period, self.flush, clock=steady)
+        self._diagnostics = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS,
+                                                  topics.DIAGNOSTICS_DEPTH)
+        self._diagnostics_timer = self.create_timer(1.0, self._publish_diagnostics, clock=steady)
+
+    def _publish_diagnostics(self) -> None:
+        total = sum(self.counts.values())
+        self._diagnostics.publish(diagnostic_array(
+            self, "ok", f"recording {len(self.counts)} topics: {total} messages",
+            {f"messages{topic.replace('/', '_')}": n for topic, n in self.counts.items()}))
 
     def flush(self) -> None:
         """Push what has been written to the operating system now (see ``flush_storage``)."""
@@ -254,9 +254,9 @@ class BagRecorder(Node):
         self.get_logger().info(f"recording {topic} [{msgtype}]")
 
     def stop(self) -> None:
-        """Stop recording: destroy the timer and subscriptions (the caller closes the bag)."""
-        self.destroy_timer(self._discovery_timer)
-        self.destroy_timer(self._flush_timer)
+        """Stop recording: destroy the timers and subscriptions (the caller closes the bag)."""
+        for timer in (self._discovery_timer, self._flush_timer, self._diagnostics_timer):
+            self.destroy_timer(timer)
         for subscription in self._recorder_subscriptions:
             self.destroy_subscription(subscription)
         self._recorder_subscriptions.clear()
@@ -287,28 +287,28 @@ def record(
     expected_topics: Mapping[str, str] | None = None,
     should_stop: Callable[[], bool] | None = None,
     flush_period: float = FLUSH_PERIOD,
-    context=None,
+    context: Context | None = None,
 ) -> RecordSummary:
     """Record to a new bag at ``path`` until ``duration`` s (wall) pass or ``should_stop()``.
 
-    Spins a ``SingleThreadedExecutor`` in bounded steps; the bag is closed (and so valid)
-    however the loop ends. ``context`` must be an initialized rclpy Context (default: the
-    global one).
+    Spins a ``SingleThreadedExecutor`` in bounded slices (``runtime.spin_until``); the bag is
+    closed (and so valid) however the loop ends. ``context`` must be an initialized rclpy
+    Context (default: the global one).
     """
     writer = open_writer(path, storage)
-    executor = SingleThreadedExecutor(context=context)
+    executor = make_executor("single", context)
+    stop = StopFlag()
     recorder = None
     try:
-        recorder = BagRecorder(
-            writer, extra_topics=extra_topics, expected_topics=expected_topics,
-            flush_period=flush_period, context=context,
-        )
+        recorder = BagRecorder(writer, extra_topics=extra_topics, expected_topics=expected_topics,
+                               flush_period=flush_period, context=context)
         executor.add_node(recorder)
-        deadline = None if duration is None else time.monotonic() + duration
-        while context_ok(context) and not (should_stop and should_stop()):
-            if deadline is not None and time.monotonic() >= deadline:
-                break
-            executor.spin_once(timeout_sec=0.05)
+
+        def check() -> None:
+            if should_stop is not None and should_stop():
+                stop.set()
+
+        spin_until(executor, stop, duration, every=check, shutdown=False)
         counts = dict(recorder.counts)
     finally:
         if recorder is not None:
@@ -318,11 +318,6 @@ def record(
             recorder.destroy_node()
         writer.close()
     return RecordSummary(Path(path), storage, counts)
-
-
-def context_ok(context) -> bool:
-    """Whether the rclpy context (None: the global one) is still initialized."""
-    return rclpy.ok(context=context)
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -362,34 +357,32 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 def main(argv: list[str] | None = None) -> int:
     """CLI entry point ``fsw-record``; stops cleanly on SIGINT/SIGTERM or after --duration."""
     args = parse_args(sys.argv[1:] if argv is None else argv)
-    stop = False
-
-    def request_stop(signum: int, frame: FrameType | None) -> None:
-        nonlocal stop
-        stop = True
-
-    rclpy.init(args=["fsw-record", *args.ros_args], signal_handler_options=SignalHandlerOptions.NO)
-    signal.signal(signal.SIGINT, request_stop)
-    signal.signal(signal.SIGTERM, request_stop)
     try:
-        summary = record(
-            args.output,
-            storage=args.storage,
-            duration=args.duration,
-            extra_topics=args.topic,
-            expected_topics=GRAPH_TOPICS if args.graph_topics else None,
-            should_stop=lambda: stop,
-            flush_period=args.flush_period,
-        )
+        writer = open_writer(args.output, args.storage)
     except (WriterError, OSError) as error:
-        print(f"fsw-record: error: {error}", file=sys.stderr)
+        print(f"fsw-record: error: cannot create {args.output}: {error}", file=sys.stderr)
         return 1
+    made: list[BagRecorder] = []
+
+    def make(context: Context, stop: StopFlag) -> BagRecorder:
+        recorder = BagRecorder(
+            writer, extra_topics=args.topic, flush_period=args.flush_period, context=context,
+            expected_topics=GRAPH_TOPICS if args.graph_topics else None)
+        if args.duration is not None:
+            recorder.create_timer(args.duration, stop.set)
+        made.append(recorder)
+        return recorder
+
+    try:
+        code = run([make], "single", args=["fsw-record", *args.ros_args])
     finally:
-        if rclpy.ok():
-            rclpy.shutdown()
-    total = sum(summary.counts.values())
-    print(f"wrote {total} messages on {len(summary.counts)} topics to {summary.path}")
-    return 0
+        for recorder in made:
+            recorder.stop()
+        writer.close()
+    total = sum(made[0].counts.values()) if made else 0
+    print(f"wrote {total} messages on {len(made[0].counts) if made else 0} topics to "
+          f"{args.output}")
+    return code
 
 
 if __name__ == "__main__":
