@@ -40,7 +40,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 from fsw_bringup_scripts.graph import GraphConfig, make_factories
 from fsw_bringup_scripts.injector import calm
-from fsw_plant.contract.runtime import StopFlag, make_executor, spin_until
+from fsw_plant.contract.runtime import StopFlag, init_context, make_executor, spin_until
 from fsw_plant.contract.topics import DATA_QOS
 from fsw_sas.designs import design_law
 
@@ -131,8 +131,7 @@ class EchoNode(Node):
 
 def realtime_ceiling(seconds: float, dt: float, executor_kind: str) -> tuple[int, int]:
     """(ticks, missed) of the bare timer + echo pair at ``dt`` for ``seconds`` s."""
-    context = Context()
-    rclpy.init(context=context)
+    context = init_context()
     executor = make_executor(executor_kind, context)
     echo = EchoNode(context)
     ticker = TickNode(context, dt, round(seconds / dt))
@@ -175,8 +174,7 @@ def spin_nodes(nodes: list[Node], executor, done, timeout: float) -> None:
 
 
 def chain_one_process(steps: int, executor_kind: str, raw: bool = False) -> float:
-    context = Context()
-    rclpy.init(context=context)
+    context = init_context()
     executor = make_executor(executor_kind, context)
     nodes = [ChainNode(context, role, steps, raw)
              for role in ("plant", "injector", "controller")]
@@ -194,8 +192,7 @@ def chain_one_process(steps: int, executor_kind: str, raw: bool = False) -> floa
 
 def chain_role(role: str, steps: int, executor_kind: str, raw: bool) -> None:
     """Child process of the three-process chain; the plant prints its rate."""
-    context = Context()
-    rclpy.init(context=context)
+    context = init_context()
     executor = make_executor(executor_kind, context)
     node = ChainNode(context, role, steps, raw)
     executor.add_node(node)
@@ -236,8 +233,7 @@ def graph_config(steps: int, executor_kind: str, mode: str = "lockstep", dt: flo
 def graph_one_process(steps: int, executor_kind: str, nodes=("plant", "sas", "injector"),
                       **kw) -> Node:
     config = graph_config(steps, executor_kind, **kw)
-    context = Context()
-    rclpy.init(context=context)
+    context = init_context()
     executor = make_executor(executor_kind, context)
     stop = StopFlag()
     made = [f(context, stop) for f in make_factories(config, nodes)]

@@ -24,7 +24,7 @@ from sensor_msgs.msg import JointState
 from fsw_bringup_scripts.cli import NODES
 from fsw_bringup_scripts.injector import Injection, InjectorNode
 from fsw_plant.contract import topics
-from fsw_plant.contract.runtime import StopFlag, make_executor, spin_until
+from fsw_plant.contract.runtime import StopFlag, init_context, make_executor, spin_until
 from fsw_plant.contract.units import from_si, stamp_ns
 from fsw_plant.plant_node import PlantNode
 from fsw_sas.control_law import ControlLaw
@@ -167,8 +167,7 @@ def run_lockstep(config: GraphConfig, nodes: tuple[str, ...] = ("plant", "sas"),
     """
     own_context = context is None
     if own_context:
-        context = Context()
-        rclpy.init(context=context)
+        context = init_context()
     stop = StopFlag()
     made: dict[str, Node] = {}
     executor = make_executor(config.executor, context)

@@ -48,20 +48,18 @@ def fly_with_reload(velocity_ft_s: float, duration: float, reload: bool, executo
     """One lockstep run at ``velocity_ft_s``; with ``reload``, call the scheduler first."""
     # The graph is imported here, not at the top: --help and argument errors answer at once.
     import rclpy
-    from rclpy.context import Context
     from rclpy.node import Node
     from rclpy.parameter import Parameter
     from std_srvs.srv import Trigger
 
     from fsw_bringup_scripts.graph import GraphConfig, Probe
-    from fsw_plant.contract.runtime import make_executor
+    from fsw_plant.contract.runtime import init_context, make_executor
     from fsw_plant.plant_node import PlantNode
     from fsw_sas.designs import design_law
     from fsw_sas.sas_node import SasNode
     from fsw_sas.scheduler_node import GainSchedulerNode
 
-    context = Context()
-    rclpy.init(context=context)
+    context = init_context()
     executor = make_executor(executor_kind, context)
     nodes: list[Node] = []
     try:

@@ -71,7 +71,7 @@ class PlantNode(Node):
             aircraft=load_aircraft(v["aircraft_file"] or None),
             parameters=load_parameters(v["parameters_file"] or None))
         self.protocol = PlantProtocol(self.plant, plant_params.settings(v), time.monotonic,
-                                      self._missing_peers, self._gust_source)
+                                      self._missing_peers, self._gust_source, self._peers)
         self.add_on_set_parameters_callback(params.on_set(plant_params.SPECS))
         self.add_post_set_parameters_callback(self._apply)
         self._state_writer = JointStateWriter(self.plant.states)
@@ -84,7 +84,8 @@ class PlantNode(Node):
         self._pub_meas = self.create_publisher(JointState, topics.MEASUREMENTS, qos)
         self._pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS,
                                                topics.DIAGNOSTICS_DEPTH)
-        self.create_subscription(JointState, topics.SURFACES, self._on_surfaces, qos, raw=True)
+        self._surfaces_sub = self.create_subscription(JointState, topics.SURFACES,
+                                                      self._on_surfaces, qos, raw=True)
         self._gust_sub = self.create_subscription(Vector3Stamped, topics.GUST, self._on_gust,
                                                   qos, raw=True)
         self.create_timer(1.0, self._publish_diagnostics)
@@ -134,17 +135,53 @@ class PlantNode(Node):
         return None
 
     def _missing_peers(self) -> list[str]:
+        """What step 0 still waits for: the SAS matched to this node's own endpoints (not only
+        discovered), every discovered gust publisher matched and the gust node's state
+        subscription matched, and ``min_state_subscribers`` observers in other processes."""
         missing = []
-        if self.count_subscribers(topics.MEASUREMENTS) == 0:
-            missing.append(f"a {topics.MEASUREMENTS} subscriber")
-        if self.count_publishers(topics.SURFACES) == 0:
-            missing.append(f"a {topics.SURFACES} publisher")
-        if self.expect_gust and self.count_publishers(topics.GUST) == 0:
-            missing.append(f"a {topics.GUST} publisher (expect_gust)")
-        if self.count_subscribers(topics.STATE) < self.min_state_subscribers:
-            missing.append(f"{self.min_state_subscribers} {topics.STATE} subscribers "
-                           "(min_state_subscribers)")
+        measured = self._pub_meas.get_subscription_count()
+        if measured == 0 or measured < self.count_subscribers(topics.MEASUREMENTS):
+            missing.append(f"a matched {topics.MEASUREMENTS} subscriber (the SAS)")
+        answered = self._surfaces_sub.get_publisher_count()
+        if answered == 0 or answered < self.count_publishers(topics.SURFACES):
+            missing.append(f"a matched {topics.SURFACES} publisher (the SAS)")
+        gusts = self._gust_sub.get_publisher_count()
+        if (self.expect_gust and gusts == 0) or gusts < self.count_publishers(topics.GUST):
+            missing.append(f"a matched {topics.GUST} publisher (the gust node)")
+        sources = {i.node_name for topic in (topics.GUST, topics.PITCH_RATE_COMMAND)
+                   for i in self.get_publishers_info_by_topic(topic)}
+        serving = sum(i.node_name in sources
+                      for i in self.get_subscriptions_info_by_topic(topics.STATE))
+        if self._pub_state.get_subscription_count() < serving:
+            missing.append(f"the gust node's {topics.STATE} subscription, matched")
+        observers = self._observers()
+        if observers < self.min_state_subscribers:
+            missing.append(f"{self.min_state_subscribers} {topics.STATE} subscribers in other "
+                           f"processes (min_state_subscribers; {observers} so far)")
         return missing
+
+    def _observers(self) -> int:
+        """Matched /fsw/state subscribers outside this process (this node's DDS participant:
+        the first 12 bytes of an endpoint's GID are its participant's GUID prefix)."""
+        own = {bytes(info.endpoint_gid[:12])
+               for info in self.get_publishers_info_by_topic(topics.STATE)
+               if info.node_name == self.get_name()
+               and info.node_namespace == self.get_namespace()}
+        outside = sum(bytes(info.endpoint_gid[:12]) not in own
+                      for info in self.get_subscriptions_info_by_topic(topics.STATE))
+        return min(outside, self._pub_state.get_subscription_count())
+
+    def _peers(self) -> str:
+        """The nodes on the other ends of the loop's topics, for the start line."""
+        names = []
+        for topic, infos in ((topics.MEASUREMENTS, self.get_subscriptions_info_by_topic),
+                             (topics.SURFACES, self.get_publishers_info_by_topic),
+                             (topics.GUST, self.get_publishers_info_by_topic),
+                             (topics.STATE, self.get_subscriptions_info_by_topic)):
+            nodes = sorted({i.node_name for i in infos(topic) if i.node_name != self.get_name()})
+            if nodes:
+                names.append(f"{topic}: {', '.join(nodes)}")
+        return "; ".join(names)
 
     def _gust_source(self) -> bool:
         """Whether a /fsw/gust publisher exists: matched to our subscription (cheap, every

@@ -14,14 +14,23 @@ Actions: ``Publish(k)`` (publish clock, measurements and state of sample k: ``pl
 ``plant.measure()`` are that sample), ``StartTicker(period_s)``, ``StopTimers()``,
 ``Log(level, text)``, ``Report()`` (publish diagnostics now) and ``Finished(reason)``.
 
-Lockstep (``mode = lockstep``): step 0 is published ``start_delay`` s after no peer is missing;
-then the plant publishes sample k and advances to k + 1 only when the surfaces stamped t_k have
-arrived and, if a gust publisher exists, the gust stamped t_k; samples with other stamps are
-rejected (``past`` / ``future``). No answer within ``lockstep_timeout`` s of wall time:
-lockstep timeout (ERROR), the failsafe surfaces are held and sample k is published again every
-``lockstep_timeout`` s until a SAS answers. Surfaces in but no gust for ``gust_timeout`` s (a
-killed gust node's publisher outlives it in discovery): the step is flown with no gust, and
-the plant stops waiting for gusts until one arrives again (WARN).
+Start: while peers are missing the plant waits quietly (INFO when the missing set changes and
+every ``STATUS_PERIOD_S`` of wall time, with the time waited so far); step 0 is published
+``start_delay`` s after no peer is missing, with one INFO line (mode, velocity, dt, peers).
+While running, one INFO status line every ``STATUS_PERIOD_S`` (step, sim time, steps/s).
+
+Lockstep (``mode = lockstep``): the plant publishes sample k and advances to k + 1 only when
+the surfaces stamped t_k have arrived and, if a gust publisher exists, the gust stamped t_k;
+samples with other stamps are rejected (``past`` / ``future``). No surfaces within
+``lockstep_timeout`` s of wall time: lockstep timeout (ERROR), the failsafe surfaces are held
+and sample k is published again every ``lockstep_timeout`` s until a SAS answers (the time
+reported is the time since sample k was first published). Surfaces in but no gust after
+``gust_timeout`` s: while a gust publisher is still matched the gust is late, not lost, and the
+plant keeps waiting (republishing sample k every ``lockstep_timeout`` s, which also serves a
+gust node that joined late); once no gust publisher is left (a killed node's endpoints vanish
+when its DDS participant's lease expires), the step is flown with no gust and the plant stops
+waiting for gusts until one arrives again (WARN). A late sample therefore never changes the
+flight; only a dead peer does.
 
 Realtime (``mode = realtime``): after the same start, every tick advances with the surfaces
 and gust last received for the current step. A tick without the current step's surfaces is a
@@ -47,6 +56,8 @@ from fsw_plant.model import SURFACES
 from fsw_plant.sampled_plant import SURFACE_COLUMNS, SampledPlant
 
 MODES = ("lockstep", "realtime")
+#: Wall time between the plant's INFO status lines (waiting for peers, then running), s.
+STATUS_PERIOD_S = 5.0
 FAILSAFES = ("hold", "neutral")
 SURFACES_TOPIC = "/fsw/surfaces"
 GUST_TOPIC = "/fsw/gust"
@@ -121,16 +132,21 @@ class PlantProtocol:
 
     def __init__(self, plant: SampledPlant, settings: PlantSettings,
                  clock: Callable[[], float], missing_peers: Callable[[], list[str]],
-                 gust_source: Callable[[], bool]) -> None:
+                 gust_source: Callable[[], bool],
+                 peers: Callable[[], str] = lambda: "") -> None:
         self.plant, self.settings = plant, settings
         self.clock, self.missing_peers, self.gust_source = clock, missing_peers, gust_source
+        self.peers = peers
         self.dt_ns = round(plant.dt * 1e9)
         now = clock()
         self.started = self.finished = False
         self.started_at = self.finished_at = now
-        self._waiting_since = now
+        self._created = now
+        self._waiting_for: tuple[str, ...] = ()
+        self._status_at = now
+        self._status_k = 0
         self._ready_since: float | None = None
-        self._last_publish = now
+        self._last_publish = self._step_since = now
         self._published_at: dict[int, float] = {}
         self._surfaces: np.ndarray | None = None
         self._gust: float | None = None
@@ -142,6 +158,7 @@ class PlantProtocol:
         self.recoveries: list[float] = []
         self.gust_lost = False
         self.gust_losses = 0
+        self._gust_known = False
         self.departed = ""
         self.timeout_reason = ""
         self.position_limited_steps = self.rate_limited_steps = self.limited_since_report = 0
@@ -199,13 +216,19 @@ class PlantProtocol:
         if self.finished:
             return []
         t_ns = stamp_to_ns(sec, nanosec)
+        actions: list[Action] = []
+        if not isinstance(t_ns, Rejection) and self.gust_lost and t_ns < self.t_ns:
+            # A restarted gust node answers a step the plant already flew without gust: the
+            # source is back (not a bad sample); the next step waits for its gust again.
+            self.gust_lost = False
+            return [Log("info", f"gust back at step {self.k}")]
         if not isinstance(t_ns, Rejection) and self.settings.mode == "lockstep" \
                 and self.started:
             problem = lockstep_stamp(t_ns, self.t_ns)
             t_ns = t_ns if problem is None else problem
         if isinstance(t_ns, Rejection):
             return self.reject(GUST_TOPIC, t_ns)
-        actions: list[Action] = []
+        self._gust_known = True
         if self.gust_lost:
             self.gust_lost = False
             actions.append(Log("info", f"gust back at step {self.k}"))
@@ -227,66 +250,93 @@ class PlantProtocol:
         return self._watchdog()
 
     # -- start -----------------------------------------------------------------------------
+    @property
+    def waiting_for(self) -> str:
+        """What step 0 still waits for ('' once started or ready)."""
+        return " and ".join(self._waiting_for)
+
     def _wait_for_start(self) -> list[Action]:
         now = self.clock()
-        missing = self.missing_peers()
+        missing = tuple(self.missing_peers())
+        actions: list[Action] = []
+        if missing and (missing != self._waiting_for or now - self._status_at
+                        >= STATUS_PERIOD_S):
+            self._status_at = now
+            actions.append(Log("info", f"step 0 waits for {' and '.join(missing)} "
+                                       f"({now - self._created:.1f} s so far)"))
+        self._waiting_for = missing
         if missing:
             self._ready_since = None
-        elif self._ready_since is None:
+            return actions
+        if self._ready_since is None:
             self._ready_since = now
-        if not missing:
-            if now - self._ready_since < self.settings.start_delay:
-                return []
-            self.started = True
-            self.started_at = now
-            actions: list[Action] = []
-            if self.settings.mode == "realtime":
-                actions.append(StartTicker(self.plant.dt))
-            return [*actions, self._publish()]
-        waited = now - self._waiting_since
-        if waited < self.settings.lockstep_timeout:
+        if now - self._ready_since < self.settings.start_delay:
+            return actions
+        self.started = True
+        self.started_at = self._status_at = now
+        plant = self.plant
+        actions.append(Log("info", f"{self.settings.mode} loop started after "
+                                   f"{now - self._created:.1f} s: {plant.velocity_ft_s:g} ft/s, "
+                                   f"{'flexible' if plant.flexible else 'rigid'}, dt "
+                                   f"{plant.dt:g} s; peers: {self.peers() or 'none'}"))
+        if self.settings.mode == "realtime":
+            actions.append(StartTicker(self.plant.dt))
+        return [*actions, self._publish()]
+
+    def _status(self, now: float) -> list[Action]:
+        """The running status line every STATUS_PERIOD_S of wall time."""
+        if now - self._status_at < STATUS_PERIOD_S:
             return []
-        self.timeouts += 1
-        self._waiting_since = now
-        self.timeout_reason = (f"{self.settings.mode} start timeout: step 0 is still waiting "
-                               f"for {' and '.join(missing)} after {waited:.3f} s")
-        return [Log("error", self.timeout_reason), Report()]
+        rate = (self.k - self._status_k) / (now - self._status_at)
+        self._status_at, self._status_k = now, self.k
+        return [Log("info", f"step {self.k}, t = {self.t_ns * 1e-9:.3f} s, {rate:.0f} steps/s")]
 
     # -- lockstep --------------------------------------------------------------------------
     def _watchdog(self) -> list[Action]:
         now = self.clock()
-        waited = now - self._last_publish
-        what = "surfaces" if self._surfaces is None else "gust"
-        if what == "gust" and waited >= self.settings.gust_timeout:
-            self.gust_lost = True
-            self.gust_losses += 1
-            return [Log("warning", f"no gust for t = {self.t_ns * 1e-9:.6f} s after "
-                                   f"{waited:.3f} s: flying on with no gust until one arrives"),
-                    *self._try_advance()]
-        if waited < self.settings.lockstep_timeout:
-            return []
+        actions = self._status(now)
+        waited = now - self._step_since
+        if self._surfaces is not None:
+            if waited < self.settings.gust_timeout:
+                return actions
+            if not self.gust_source():
+                return [*actions, *self._try_advance()]
+            if now - self._last_publish < self.settings.lockstep_timeout:
+                return actions
+            # The gust is late, its publisher alive: ask again (a late joiner gets the state).
+            return [*actions, Log("info", f"gust for t = {self.t_ns * 1e-9:.6f} s late by "
+                                          f"{waited:.3f} s (its publisher is alive): step "
+                                          f"{self.k} published again"), self._publish(again=True)]
+        if now - self._last_publish < self.settings.lockstep_timeout:
+            return actions
         self.timeouts += 1
-        self.timeout_reason = (f"lockstep timeout: no {what} for t = {self.t_ns * 1e-9:.6f} s "
-                               f"(step {self.k}) after {waited:.3f} s")
-        actions: list[Action] = [Log("error", self.timeout_reason)]
-        if what == "surfaces":
-            actions += self._enter_failsafe(self.timeout_reason)
-        return [*actions, Report(), self._publish()]
+        self.timeout_reason = (f"lockstep timeout: no surfaces for t = "
+                               f"{self.t_ns * 1e-9:.6f} s (step {self.k}) after {waited:.3f} s")
+        return [*actions, Log("error", self.timeout_reason),
+                *self._enter_failsafe(self.timeout_reason), Report(), self._publish(again=True)]
 
     def _try_advance(self) -> list[Action]:
         if self._surfaces is None:
             return []
+        actions: list[Action] = []
         if self._gust is None:
             if not self.gust_lost and self.gust_source():
+                self._gust_known = True
                 return []
+            if self._gust_known and not self.gust_lost:
+                self.gust_lost = True
+                self.gust_losses += 1
+                actions.append(Log("warning", f"no gust for t = {self.t_ns * 1e-9:.6f} s and no "
+                                              "gust publisher left: flying on with no gust "
+                                              "until one arrives"))
             self._gust = 0.0
         surfaces, gust = self._surfaces, self._gust
         self._surfaces = self._gust = None
-        return self._advance(surfaces, gust)
+        return actions + self._advance(surfaces, gust)
 
     # -- realtime --------------------------------------------------------------------------
     def _realtime_step(self) -> list[Action]:
-        actions: list[Action] = []
+        actions = self._status(self.clock())
         if self._surfaces is None:
             self.missed += 1
             self._missed_in_row += 1
@@ -310,10 +360,13 @@ class PlantProtocol:
             u[_SURFACE_INDEX[name]] = value
         return u
 
-    def _publish(self) -> Publish:
+    def _publish(self, again: bool = False) -> Publish:
+        """Publish the current sample (``again``: the same step once more)."""
         now = self.clock()
         self._last_publish = now
-        self._published_at[self.k] = now
+        if not again:
+            self._step_since = now
+            self._published_at[self.k] = now
         return Publish(self.k)
 
     def _advance(self, surfaces: np.ndarray, gust_ft_s: float) -> list[Action]:

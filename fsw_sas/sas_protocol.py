@@ -13,9 +13,13 @@ Actions: ``Answer(sec, nanosec, surfaces, u)`` (publish the surfaces u, rad, sta
 sample) and ``Log(level, text)``.
 
 Pairing: each sample is answered once with the command of the same stamp. If the command has
-not arrived but a command publisher exists, the sample waits for it; after
-``command_timeout`` s (wall) it is answered with theta_c = 0 and the SAS stops waiting for
-commands until one arrives again (WARN). Without a command publisher theta_c = 0.
+not arrived but a command publisher exists, the sample waits for it. After ``command_timeout``
+s (wall) with no command publisher left (a killed node's endpoints vanish when its DDS
+participant's lease expires) it is answered with theta_c = 0 and the SAS stops waiting for
+commands until one arrives again (WARN); while a publisher is still matched the command is
+late, not lost, and the sample keeps waiting (the plant publishes the step again). A late
+command therefore never changes the flight; only a dead gust node does. Without a command
+publisher theta_c = 0.
 
 Stamps (``fsw_plant.contract.checks.StampTracker``): the first sample may carry any stamp
 >= 0 (a SAS may join a running plant); later samples and commands are refused more than
@@ -186,8 +190,9 @@ class SasProtocol:
         theta_c = self._commands.pop(t_ns, None)
         if theta_c is None:
             if not self.command_lost and self.command_source():
+                if self._pending is None or self._pending[0] != t_ns:
+                    self._pending_since = self.clock()
                 self._pending = (t_ns, sec, nanosec, y)
-                self._pending_since = self.clock()
                 return []
             theta_c = 0.0
         self._pending = None
@@ -216,13 +221,14 @@ class SasProtocol:
         if self._pending is None:
             return []
         waited = self.clock() - self._pending_since
-        if waited < self.settings.command_timeout:
+        if waited < self.settings.command_timeout or self.command_source():
             return []
         pending, self._pending = self._pending, None
         self.command_lost = True
         self.command_losses += 1
         return [Log("warning", f"no pitch-rate command for t = {pending[0] * 1e-9:.6f} s after "
-                               f"{waited:.3f} s: theta_c = 0 until commands arrive"),
+                               f"{waited:.3f} s and no command publisher left: theta_c = 0 "
+                               "until commands arrive"),
                 *self._answer(*pending, 0.0)]
 
     def _answer(self, t_ns: int, sec: int, nanosec: int, y: np.ndarray,

@@ -7,6 +7,7 @@ machine do not cross-talk) and LOCALHOST discovery. Tests that need rclpy create
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import sys
 
@@ -19,6 +20,11 @@ os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.pop("ROS_LOCALHOST_ONLY", None)
 # The project installs its ament index into the interpreter's prefix (the venv).
 os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
+# The graph's Fast DDS profile, as every node process uses it (the child processes inherit it).
+if importlib.util.find_spec("rclpy") is not None:
+    from fsw_plant.contract.runtime import apply_dds_profile
+
+    apply_dds_profile()
 
 
 @pytest.fixture

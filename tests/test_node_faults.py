@@ -104,7 +104,7 @@ def test_sas_killed_failsafe_then_new_sas_resumes(ros_context, capsys):
 
 def test_gust_node_and_scheduler_killed_loop_flies_on(ros_context, capsys):
     plant = PlantNode(ros_context, parameter_overrides=[
-        Parameter("initial_state", value=X0), Parameter("lockstep_timeout", value=2.0),
+        Parameter("initial_state", value=X0), Parameter("lockstep_timeout", value=5.0),
         Parameter("gust_timeout", value=0.2), Parameter("expect_gust", value=True)])
     sas = SasNode(ros_context, parameter_overrides=[Parameter("command_timeout", value=0.2)])
     client = Node("reload_client", context=ros_context)

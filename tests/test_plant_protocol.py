@@ -49,7 +49,7 @@ def started(world: World, **settings) -> PlantProtocol:
     assert protocol.on_tick() == []
     world.now += 0.2
     actions = protocol.on_tick()
-    assert Publish(0) in actions and protocol.started
+    assert quiet(actions) == [Publish(0)] and protocol.started
     return protocol
 
 
@@ -65,23 +65,31 @@ def kinds(actions: list) -> list[type]:
     return [type(a) for a in actions]
 
 
+def quiet(actions: list) -> list:
+    """The actions without the INFO log lines."""
+    return [a for a in actions if not (isinstance(a, Log) and a.level == "info")]
+
+
 def test_step_zero_waits_for_the_peers_and_the_start_delay():
     world = World()
     protocol = make(world)
     for _ in range(5):
         world.now += 0.1
-        assert protocol.on_tick() == []
+        assert quiet(protocol.on_tick()) == []
     world.missing = []
     assert protocol.on_tick() == []          # ready, the start delay begins now
     world.now += 0.15
     assert protocol.on_tick() == []
     world.missing = ["a /fsw/measurements subscriber"]  # a peer goes away: the delay restarts
     world.now += 0.1
-    assert protocol.on_tick() == []
+    assert quiet(protocol.on_tick()) == []
     world.missing = []
     assert protocol.on_tick() == []
     world.now += 0.2
-    assert protocol.on_tick() == [Publish(0)]
+    actions = protocol.on_tick()
+    assert quiet(actions) == [Publish(0)]
+    assert "lockstep loop started after 0.9 s: 1000 ft/s, flexible, dt 0.001 s" in \
+        actions[0].text
     assert protocol.started and protocol.k == 0
 
 
@@ -91,14 +99,22 @@ def test_surfaces_before_the_start_are_ignored_in_lockstep():
     assert surfaces(protocol, 0) == [] and protocol.k == 0
 
 
-def test_start_timeout_is_reported_while_peers_stay_missing():
+def test_waiting_for_peers_is_quiet_and_tells_the_real_time_waited():
     world = World()
     protocol = make(world)
-    world.now += 1.0
-    actions = protocol.on_tick()
-    assert kinds(actions) == [Log, Report] and actions[0].level == "error"
-    assert "still waiting for a /fsw/surfaces publisher" in actions[0].text
-    assert protocol.timeouts == 1
+    (first,) = protocol.on_tick()
+    assert first.level == "info" and "waits for a /fsw/surfaces publisher (0.0 s" in first.text
+    lines = []
+    for _ in range(120):                    # 12 s of wall time, ticks every 0.1 s
+        world.now += 0.1
+        lines += protocol.on_tick()
+    assert all(a.level == "info" for a in lines) and len(lines) == 2   # every 5 s
+    waited = [float(line.text.split("(")[1].split(" s")[0]) for line in lines]
+    assert waited == [pytest.approx(5.0, abs=0.15), pytest.approx(10.1, abs=0.15)]
+    world.missing = ["a /fsw/measurements subscriber"]              # what it waits for changed
+    (changed,) = protocol.on_tick()
+    assert "waits for a /fsw/measurements subscriber (12.0 s so far)" in changed.text
+    assert protocol.timeouts == 0 and protocol.status() == ("ok", "running")
 
 
 def test_lockstep_advances_on_the_surfaces_of_the_current_step_exactly():
@@ -139,6 +155,22 @@ def test_with_a_gust_source_the_step_waits_for_the_gust():
     assert gust(protocol, 1, 1.0) == [] and surfaces(protocol, 1) == [Publish(2)]
 
 
+def test_a_late_gust_is_waited_for_while_its_publisher_is_alive():
+    world = World()
+    protocol = started(world)
+    world.gust = True
+    surfaces(protocol, 0)
+    world.now += 0.6                            # past gust_timeout 0.5 s: late, not lost
+    assert protocol.on_tick() == [] and not protocol.gust_lost
+    world.now += 0.5                            # lockstep_timeout: step 0 once more
+    actions = protocol.on_tick()
+    assert kinds(actions) == [Log, Publish] and actions[1] == Publish(0)
+    assert actions[0].level == "info" and "late by 1.100 s" in actions[0].text
+    assert protocol.timeouts == 0 and not protocol.failsafe_active
+    assert gust(protocol, 0, 8.73) == [Publish(1)]       # the late gust flies its own step
+    assert protocol.plant.v_held[2] == 8.73
+
+
 def test_gust_loss_flies_on_without_gust_and_the_gust_comes_back():
     world = World()
     protocol = started(world)
@@ -146,11 +178,13 @@ def test_gust_loss_flies_on_without_gust_and_the_gust_comes_back():
     surfaces(protocol, 0)
     world.now += 0.4
     assert protocol.on_tick() == []
-    world.now += 0.2                            # 0.6 s > gust_timeout 0.5 s
+    world.now += 0.2                            # 0.6 s > gust_timeout 0.5 s, and the
+    world.gust = False                          # gust node's endpoints are gone
     actions = protocol.on_tick()
     assert kinds(actions) == [Log, Publish] and protocol.gust_lost and protocol.k == 1
     assert protocol.plant.v_held[2] == 0.0
     assert surfaces(protocol, 1) == [Publish(2)]   # no longer waits for a gust
+    world.gust = True
     back = gust(protocol, 2, 2.0)
     assert kinds(back) == [Log] and "gust back" in back[0].text and not protocol.gust_lost
     assert surfaces(protocol, 2) == [Publish(3)]
@@ -217,7 +251,7 @@ def test_realtime_ticks_fly_the_last_surfaces_count_missed_and_late():
     protocol.on_tick()
     world.now += 0.2
     actions = protocol.on_tick()
-    assert actions == [StartTicker(DT), Publish(0)]
+    assert quiet(actions) == [StartTicker(DT), Publish(0)]
     assert surfaces(protocol, 0, 0.003) == []   # stored for the next tick
     assert protocol.on_tick() == [Publish(1)] and protocol.plant.held_surfaces()[1] == 0.003
     assert protocol.on_tick() == [Publish(2)]   # no surfaces for step 1: missed, held
@@ -238,3 +272,35 @@ def test_latency_is_measured_from_publish_to_surfaces():
     surfaces(protocol, 0)
     assert protocol.latencies.count == 1
     assert protocol.latencies.max == pytest.approx(0.00025)
+
+
+def test_a_running_plant_says_how_it_flies_every_few_seconds():
+    world = World()
+    protocol = started(world)
+    lines = []
+    for k in range(600):
+        world.now += 0.01                        # 100 steps/s of wall time
+        lines += [a for a in surfaces(protocol, k) if isinstance(a, Log)]
+        lines += protocol.on_tick()
+    assert [line.level for line in lines] == ["info"]
+    assert lines[0].text.startswith("step 5") and "100 steps/s" in lines[0].text
+
+
+def test_a_restarted_gust_node_answering_a_flown_step_brings_the_gust_back():
+    world = World()
+    protocol = started(world)
+    world.gust = True
+    surfaces(protocol, 0)
+    gust(protocol, 0, 1.0)
+    surfaces(protocol, 1)
+    world.gust = False                           # the gust node dies
+    world.now += 0.6
+    protocol.on_tick()
+    assert protocol.gust_lost and protocol.k == 2
+    surfaces(protocol, 2)                        # flown at once, no gust
+    world.gust = True                            # a new gust node answers state 2, too late
+    actions = gust(protocol, 2, 3.0)
+    assert kinds(actions) == [Log] and "gust back" in actions[0].text
+    assert not protocol.gust_lost and protocol.rejections.total == 0
+    assert surfaces(protocol, 3) == []           # waits for the gust of step 3 again
+    assert gust(protocol, 3, 4.0) == [Publish(4)]

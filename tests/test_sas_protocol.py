@@ -78,11 +78,15 @@ def test_a_missing_command_times_out_then_commands_come_back(law):
     world.now += 0.4
     assert protocol.on_tick() == []
     world.now += 0.2
+    assert protocol.on_tick() == []             # late, its publisher alive: keep waiting
+    assert sample(protocol, 0) == []            # the plant asks again: still waiting
+    world.commands = False                      # the gust node's endpoints are gone
     log, answer = protocol.on_tick()
     assert isinstance(log, Log) and "no pitch-rate command for t = 0.000000 s" in log.text
     assert answer.u == law.command(np.array(y_of(0)), np.zeros(1), 0.0).tolist()
     assert protocol.command_lost and protocol.command_losses == 1
     (answer,) = sample(protocol, 1)                  # not waiting any more
+    world.commands = True
     back = command(protocol, 2, 0.1)
     assert "commands are back" in back[0].text and not protocol.command_lost
     assert len(sample(protocol, 2)) == 1

@@ -11,11 +11,13 @@ parameters or files prints one line and exits with code 2.
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
+from importlib import resources
 
 import rclpy
 from rclpy.context import Context
@@ -29,6 +31,30 @@ from rclpy.task import Future
 from fsw_plant.contract.param_spec import ParamSpec, help_text
 
 EXECUTORS = ("events", "single")
+#: The environment variable through which Fast DDS (2.x, as in Jazzy) reads XML profiles.
+DDS_PROFILE_VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"
+
+
+def dds_profile() -> str:
+    """Path of the packaged Fast DDS profile (``fsw_plant/data/fastdds_profile.xml``)."""
+    return str(resources.files("fsw_plant") / "data" / "fastdds_profile.xml")
+
+
+def apply_dds_profile() -> str:
+    """Use the packaged Fast DDS profile in this process (and its children) unless the user
+    set ``FASTRTPS_DEFAULT_PROFILES_FILE``; returns the profile in force. Call it before the
+    first ``rclpy.init`` (DDS reads the profile when a context's participant is created)."""
+    return os.environ.setdefault(DDS_PROFILE_VARIABLE, dds_profile())
+
+
+def init_context(args: list[str] | None = None,
+                 signal_handler_options: SignalHandlerOptions = SignalHandlerOptions.NO
+                 ) -> Context:
+    """A new initialized rclpy Context with the graph's DDS profile."""
+    apply_dds_profile()
+    context = Context()
+    rclpy.init(args=args, context=context, signal_handler_options=signal_handler_options)
+    return context
 
 
 def make_executor(kind: str, context: Context) -> Executor:
@@ -94,8 +120,7 @@ def run(factories: Sequence[Callable[[Context, StopFlag], Node]], executor_kind:
     created from its parameters or files: one line on stderr says why, e.g. the file and field
     of a bad data file).
     """
-    context = Context()
-    rclpy.init(args=args, context=context, signal_handler_options=SignalHandlerOptions.NO)
+    context = init_context(args)
     stop = StopFlag()
     previous = {s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT,
                                                                    signal.SIGTERM)}
