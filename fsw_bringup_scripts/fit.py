@@ -4,18 +4,23 @@ Three deterministic least-squares stages (scipy.optimize.least_squares, trust-re
 reflective, within each parameter's physical bounds), each fitting few parameters to a
 declared set of paper targets; every other number of the paper is then a prediction.
 
-1. Rigid geometry and stick: canard aerodynamic-centre station, stick time constant tau_n and
-   zero-lift drag, to Table 3 (short-period and phugoid eigenvalues; alpha, q, stick gains).
+1. Rigid geometry and stick: canard aerodynamic-centre station and stick time constant tau_n,
+   to Table 3 (short-period eigenvalues; alpha, q and stick gains). The phugoid, the u0 and
+   theta gains and Table 4 are predictions (there is no drag parameter: the model has no
+   drag).
 2. Wing elasticity: wing mass and bending mode shape, to the canard-only column of Table 5
    (eigenvalues; alpha and q gains).
-3. Flaperon: lift effectiveness and centre of pressure, to the flaperon-only eigenvalues of
-   Table 5 (its gains, the combined design and Table 6 stay predictions).
+3. Flaperon: flap-chord ratio (Glauert's thin-airfoil flap) and the wing's torsional inertia
+   (with the Table 1 torsion frequency, its torsional stiffness), to the flaperon-only design
+   of Table 5 (eigenvalues; alpha, q and stick gains) and its Table 6 RMS. The combined
+   design, every theta and u0 gain and the other Table 6 entries stay predictions.
 
-Held fixed (documented choices, not fitted): structural damping 2 %, elastic axis at 45 %
-chord, Oswald efficiency 0.8, pilot station FS 200 in (about 24 ft ahead of the cg). The pilot
-station only enters n_z; it hardly moves Table 4's flexible-implementation roots (less than
-2 % over FS 0-380), so the paper holds no target that could fix it. Residuals are relative
-errors.
+Held fixed (documented choices, not fitted): structural damping 2 %; the wing's elastic and
+mass axis at its quarter chord, the aerodynamic centre (the paper's 6-state model has no
+twist under the wing's own angle-of-attack loads; only the flaperon's moment twists the wing,
+and a fit that frees the axis puts it at 0.25 c within 0.01 c); pilot station FS 200 in (about
+24 ft ahead of the cg; it only enters n_z, and no target of the paper fixes it). Residuals are
+relative errors.
 
 Command line: ``fsw-fit [--output FILE]`` rewrites the packaged parameter file.
 """
@@ -40,14 +45,11 @@ from fsw_plant.parameters import SPECS, ModelParameters, default_parameter_path,
 #: Starting point of the fit (also the fixed values of the parameters no stage fits).
 START = ModelParameters(
     canard_ac_station=380.0,
-    wing_elastic_axis=0.45,
-    zero_lift_drag_coefficient=0.02,
-    oswald_efficiency=0.8,
+    wing_elastic_axis=0.25,
     wing_mass=60.0,
     bending_shape_exponent=2.0,
     structural_damping_ratio=0.02,
-    flaperon_lift_effectiveness=3.0,
-    flaperon_center_of_pressure=0.5,
+    flaperon_chord_ratio=0.15,
     pilot_station=200.0,
     wing_torsional_inertia=2.0,
     stick_time_constant=0.2,
@@ -85,16 +87,11 @@ def _rel(ours: float, theirs: float) -> float:
 
 def rigid_residuals(params: ModelParameters) -> dict[str, float]:
     design, _ = design_eigenvalues_and_gains(params, False, "canard")
-    ev = split_eigenvalues(design.closed_loop_eigenvalues)
-    real = ev["real"]
-    ph = ev.get("phugoid", 0j)
+    real = split_eigenvalues(design.closed_loop_eigenvalues)["real"]
     t3 = paper.TABLE3
     res = {
         "table3.eigenvalues.short_period_fast": _rel(real[0], t3["eigenvalues"][0].real),
         "table3.eigenvalues.short_period_slow": _rel(real[1], t3["eigenvalues"][1].real),
-        "table3.eigenvalues.phugoid.real": (ph.real - t3["eigenvalues"][2].real)
-        / abs(t3["eigenvalues"][2]),
-        "table3.eigenvalues.phugoid.imag": _rel(ph.imag, t3["eigenvalues"][2].imag),
     }
     for state in ("alpha", "q", "theta_c"):
         res[f"table3.gains.{state}"] = _rel(design.gain("canard", state), t3["gains"][state])
@@ -119,16 +116,28 @@ def elastic_residuals(params: ModelParameters) -> dict[str, float]:
 
 
 def flaperon_residuals(params: ModelParameters) -> dict[str, float]:
-    design, _ = design_eigenvalues_and_gains(params, True, "flaperon")
+    from fsw_sas.implementation import state_feedback_loop
+    from fsw_sas.rms import rms_activity
+
+    design, plant = design_eigenvalues_and_gains(params, True, "flaperon")
     ev = split_eigenvalues(design.closed_loop_eigenvalues)
-    target = paper.TABLE5["flaperon"]["eigenvalues"]
+    target = paper.TABLE5["flaperon"]
     bend = ev["bending"]
-    return {
-        "table5.flaperon.eigenvalues.bending.real": _rel(bend.real, target[0].real),
-        "table5.flaperon.eigenvalues.bending.imag": _rel(bend.imag, target[0].imag),
-        "table5.flaperon.eigenvalues.fast": _rel(ev["real"][0], target[1].real),
-        "table5.flaperon.eigenvalues.slow": _rel(ev["real"][1], target[2].real),
+    res = {
+        "table5.flaperon.eigenvalues.bending.real": _rel(bend.real,
+                                                         target["eigenvalues"][0].real),
+        "table5.flaperon.eigenvalues.bending.imag": _rel(bend.imag,
+                                                         target["eigenvalues"][0].imag),
+        "table5.flaperon.eigenvalues.fast": _rel(ev["real"][0], target["eigenvalues"][1].real),
+        "table5.flaperon.eigenvalues.slow": _rel(ev["real"][1], target["eigenvalues"][2].real),
     }
+    for state in ("alpha", "q", "theta_c"):
+        res[f"table5.flaperon.gains.{state}"] = _rel(design.gain("flaperon", state),
+                                                     target["gains"]["flaperon"][state])
+    rms = rms_activity(state_feedback_loop(plant, design), tau_n=design.tau_n,
+                       variance=paper.STICK_VARIANCE)
+    res["table6.flaperon.flaperon"] = _rel(rms["flaperon"], paper.TABLE6["flaperon"][0])
+    return res
 
 
 @dataclass(frozen=True)
@@ -139,11 +148,9 @@ class Stage:
 
 
 STAGES = (
-    Stage("rigid", ("canard_ac_station", "stick_time_constant", "zero_lift_drag_coefficient"),
-          rigid_residuals),
+    Stage("rigid", ("canard_ac_station", "stick_time_constant"), rigid_residuals),
     Stage("elastic", ("wing_mass", "bending_shape_exponent"), elastic_residuals),
-    Stage("flaperon", ("flaperon_lift_effectiveness", "flaperon_center_of_pressure"),
-          flaperon_residuals),
+    Stage("flaperon", ("flaperon_chord_ratio", "wing_torsional_inertia"), flaperon_residuals),
 )
 
 

@@ -80,7 +80,7 @@ def compute(tau_n: float | None = None) -> dict:
     rigid_design, rigid = d["rigid"]
     t3 = paper.TABLE3
     for state, value in t3["gains"].items():
-        note = "printed -3.144 (misprint, DESIGN.md)" if state == "q" else ""
+        note = "printed -3.144 (misprint, docs/paper.md)" if state == "q" else ""
         add(f"table3.gains.{state}", value, rigid_design.gain("canard", state), note)
     roots = _named_roots(rigid_design.closed_loop_eigenvalues)
     add("table3.eigenvalues.short_period_fast", t3["eigenvalues"][0], roots["fast"])
@@ -137,8 +137,7 @@ def compute(tau_n: float | None = None) -> dict:
                     elastic_ratios[f"{case}.{surface}.{state}"] = ours / value
                     add(key, value, ours, "elastic gain: printed scale differs, see report")
                 else:
-                    fit_key = f"table5.{case}.gains.{state}"
-                    rows.append(Row(key, value, ours, fit_key in fitted and case == "canard"))
+                    rows.append(Row(key, value, ours, f"table5.{case}.gains.{state}" in fitted))
         table5[case] = {
             "eigenvalues": [croots["bending"], croots["fast"], croots["slow"]],
             "gains": {s: {st: design.gain(s, st) for st in (*paper.FLEX_STATES, "theta_c")}

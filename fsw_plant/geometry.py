@@ -6,6 +6,12 @@ semispan (the other wing is its mirror image, so strip areas count both wings). 
 incompressible strip theory: a wing strip has the streamwise section lift slope
 2 pi cos(Lambda) and lifts at its quarter chord; the all-moving canard has 2 pi and lifts at
 its aerodynamic centre. The cg station follows from the Table 1 static margin.
+
+The full-span trailing-edge flaperon follows thin-airfoil flap theory (Glauert): a flap of
+chord ratio E = c_f / c deflected by delta (trailing edge down) adds the section lift of an
+angle of attack tau(E) delta and a nose-down section moment about the quarter chord; together
+they are one lift acting at a centre of pressure behind the quarter chord (``flap_theory``).
+Strip forces are normal to the surface (no chordwise force, see model.py).
 """
 
 from __future__ import annotations
@@ -32,6 +38,7 @@ class Layout:
 
     x_lift: np.ndarray        # ft fwd of cg, where the element's lift acts
     x_flaperon: np.ndarray    # ft fwd of cg, where flaperon lift acts (wing strips)
+    flap_lift_slope: float    # 1/rad, streamwise section lift per radian of flaperon
     x_axis: np.ndarray        # ft fwd of cg, elastic/mass axis at the strip's station
     eta: np.ndarray           # y / semispan of the strip centre (0 for the canard)
     area: np.ndarray          # ft^2 (both wings for a strip)
@@ -48,6 +55,37 @@ class Layout:
         return len(self.x_lift) - 1
 
 
+@dataclass(frozen=True)
+class FlapSection:
+    """Thin-airfoil (Glauert) section properties of a trailing-edge flap, per radian.
+
+    ``effectiveness`` tau = d(alpha_equivalent)/d(delta); ``lift_slope`` = 2 pi tau and
+    ``moment_slope`` (about the quarter chord, nose-up positive, so negative) are those of a
+    two-dimensional thin airfoil; ``center_of_pressure`` = 1/4 - moment_slope / lift_slope is
+    where their resultant acts, fraction of chord from the leading edge.
+    """
+
+    chord_ratio: float
+    effectiveness: float
+    lift_slope: float
+    moment_slope: float
+    center_of_pressure: float
+
+
+def flap_theory(chord_ratio: float) -> FlapSection:
+    """Glauert's thin-airfoil flap: with cos(theta_h) = 2 E - 1 (hinge at 1 - E of chord),
+    c_l,delta = 2 (pi - theta_h + sin theta_h) and
+    c_m,c/4,delta = -sin(theta_h) (1 - cos(theta_h)) / 2."""
+    if not 0.0 < chord_ratio < 1.0:
+        raise ValueError(f"flap-chord ratio must lie in (0, 1), got {chord_ratio!r}")
+    theta = math.acos(2.0 * chord_ratio - 1.0)
+    lift = 2.0 * (math.pi - theta + math.sin(theta))
+    moment = -0.5 * math.sin(theta) * (1.0 - math.cos(theta))
+    return FlapSection(chord_ratio=chord_ratio, effectiveness=lift / (2.0 * math.pi),
+                       lift_slope=lift, moment_slope=moment,
+                       center_of_pressure=0.25 - moment / lift)
+
+
 def _wing_strips(ac: Aircraft, params: ModelParameters, n: int):
     """Wing strips at stations measured from the root midchord (x fwd, ft)."""
     dy = ac.wing_semispan / n
@@ -56,7 +94,7 @@ def _wing_strips(ac: Aircraft, params: ModelParameters, n: int):
     # Leading edge at each strip, ft forward of the root midchord: sweep moves it aft.
     x_le = 0.5 * c - y * math.tan(ac.wing_sweep_rad)
     x_lift = x_le - 0.25 * c
-    x_flap = x_le - params.flaperon_center_of_pressure * c
+    x_flap = x_le - flap_theory(params.flaperon_chord_ratio).center_of_pressure * c
     x_axis = x_le - params.wing_elastic_axis * c
     area = 2.0 * c * dy
     return y, x_lift, x_flap, x_axis, np.full(n, area)
@@ -88,6 +126,8 @@ def build_layout(ac: Aircraft, params: ModelParameters, strips: int = DEFAULT_ST
     return Layout(
         x_lift=x_lift + shift,
         x_flaperon=np.append(xw_flap, np.nan) + shift,
+        # The flap's section effectiveness on the swept strip's own lift slope.
+        flap_lift_slope=flap_theory(params.flaperon_chord_ratio).effectiveness * a_wing,
         x_axis=np.append(xw_axis, np.nan) + shift,
         eta=np.append(y / ac.wing_semispan, 0.0),
         area=area,

@@ -1,21 +1,50 @@
 """The linear longitudinal model of the flexible FSW aircraft at any velocity.
 
-State (paper's units): u0 = u/U (1), alpha (rad), theta (rad), q (rad/s), then for each
-elastic mode its coordinate and rate (bending: Z_T, tip displacement over semispan, positive
-tip-down, and Z_T_dot in 1/s). Inputs: flaperon and canard deflections (rad, trailing edge
-down / leading edge up give positive lift), and the vertical gust velocity (ft/s, positive up,
-so an updraft raises alpha). Outputs: u0, n_z (g at the pilot station, positive up), theta
-(rad), q (rad/s) as measured on the rigid fuselage, then the elastic coordinates and rates.
+State (paper's units): u0 = u/V (1), the body-axis forward velocity perturbation over the
+flight velocity V; alpha (rad), the perturbation of the angle of attack (the angle between
+the body x-axis and the velocity); theta (rad); q (rad/s); then for each dynamic elastic mode
+its coordinate and rate (bending: Z_T, tip displacement over semispan, positive tip-down, and
+Z_T_dot in 1/s). Inputs: flaperon and canard deflections (rad, trailing edge down / leading
+edge up give positive lift), and the vertical gust velocity (ft/s, positive up, so an updraft
+raises alpha). Outputs: u0, n_z (g at the pilot station, positive up), theta (rad), q (rad/s)
+as measured on the rigid fuselage, then the elastic coordinates and rates.
 
-Level flight at sea level, stability axes, quasi-steady incompressible strip theory
-(geometry.py) and the mean-axis free-free modes (modes.py). Every aerodynamic coefficient is
-a function of U alone, so models for many velocities are built at once by broadcasting over
-a velocity array: ``linearize_batch``.
+Axes and forces. The equations are written in the body-fixed mean axes of the deformed
+aircraft (the paper's "mean reference axis"), linearized about level flight at sea level with
+the trim angle of attack alpha0 (so U0 = V cos alpha0, W0 = V sin alpha0, theta0 = alpha0).
+Quasi-steady incompressible strip theory (geometry.py) gives each lifting element a normal
+force, taken along the body z-axis: there is no chordwise aerodynamic force and no drag, and
+the thrust is constant (it balances the trim's chordwise weight component, m g sin alpha0).
+Table 1 gives no drag data, and the paper's theta gains need zero speed damping. The
+equations are then
+
+    du0/dt    = -sin(alpha0) q - (g/V) cos(alpha0) theta,
+    dalpha/dt = q - dL / (m V),      dq/dt = dM / I,
+    M_e (eta_ddot + 2 zeta w eta_dot + w^2 eta) = dQ,
+
+where dL, dM, dQ are the perturbations of lift, pitching moment and generalized forces:
+strip-theory loads on each element's angle of attack, plus the trim loads scaled by the
+dynamic-pressure perturbation 2 dV/V = 2 (u0 + sin(alpha0) alpha) (this is how the trim load
+enters the bending equation: 2 Q0 dV/V). The -sin(alpha0) q term (the body-axis W0 q) gives
+Table 4's u0 eigenvector components their sign and size. The trim (alpha0, canard deflection,
+static elastic deflections) solves lift = weight, moment = 0 and the static elastic
+equilibrium at each velocity, to first order in alpha0; the wing and canard have no incidence
+(their zero-lift lines lie along the body x-axis).
+
+Elastic modes (modes.py). ``flexible=True`` has the first bending mode as a dynamic mode and
+the first torsion mode (Table 1: 212.9 rad/s) quasi-statically: its inertia and damping are
+dropped and its coordinate, the solution of K_t tau = Q_t(x, u) at each velocity, is
+substituted into the other equations, so the model keeps the paper's 6 states. The flaperon's
+section moment twists the wing nose-down and cuts its lift: the flaperon's effectiveness
+falls with dynamic pressure towards reversal. ``torsion=True`` makes the torsion mode dynamic
+(8 states). The quasi-static mode's rigid-body (mean-axis) share is left out of the sensors.
+
+Every strip-theory coefficient is a function of U alone, so models for many velocities are
+built at once by broadcasting over a velocity array: ``linearize_batch``.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -39,6 +68,8 @@ INPUTS = SURFACES + DISTURBANCES
 MEASUREMENTS = ("u0", "n_z", "theta", "q")
 #: Velocity envelope the model is meant for, ft/s.
 VELOCITY_RANGE = (100.0, 3000.0)
+#: Column of each input in B.
+_FLAPERON, _CANARD, _GUST = (INPUTS.index(name) for name in INPUTS)
 
 
 def state_names(modes: tuple[str, ...]) -> tuple[str, ...]:
@@ -51,16 +82,20 @@ def output_names(modes: tuple[str, ...]) -> tuple[str, ...]:
 
 @dataclass(frozen=True)
 class Coefficients:
-    """Velocity-independent pieces of the model: A(U) = sum of powers of U times these.
+    """Velocity-independent pieces of the model.
 
-    ``force_x0 + force_x1 / U`` maps the state to (lift, pitching moment, generalized forces)
-    divided by dynamic pressure; likewise ``force_u0 + force_u1 / U`` for the inputs.
+    ``modes`` holds every elastic mode, the dynamic ones (with states) first, then the
+    quasi-static ones named in ``static_modes``. The extended state is the model's state
+    followed by one coordinate per quasi-static mode. ``force_x0 + force_x1 / U`` maps the
+    extended state to (lift, pitching moment, generalized force of every mode) divided by the
+    dynamic pressure; likewise ``force_u0 + force_u1 / U`` for the inputs.
     """
 
     aircraft: Aircraft
     params: ModelParameters
     layout: Layout
     modes: ModalModel | None
+    static_modes: tuple[str, ...]
     force_x0: np.ndarray
     force_x1: np.ndarray
     force_u0: np.ndarray
@@ -69,7 +104,10 @@ class Coefficients:
 
     @property
     def mode_names(self) -> tuple[str, ...]:
-        return () if self.modes is None else self.modes.names
+        """The dynamic elastic modes (those with states)."""
+        if self.modes is None:
+            return ()
+        return tuple(m for m in self.modes.names if m not in self.static_modes)
 
     @property
     def states(self) -> tuple[str, ...]:
@@ -86,43 +124,97 @@ def build_coefficients(
     modes: tuple[str, ...] = ("bending",),
     strips: int = DEFAULT_STRIPS,
     sensor_elastic_rotation: bool = True,
+    static_modes: tuple[str, ...] = (),
 ) -> Coefficients:
-    """Assemble the strip-theory force coefficients for the flexible aircraft."""
+    """Assemble the strip-theory coefficients; ``static_modes`` are quasi-static."""
     layout = build_layout(aircraft, params, strips)
-    modal = assemble_modes(aircraft, params, layout, modes) if modes else None
-    n_modes = len(modes)
-    n_x = 4 + 2 * n_modes
+    names = tuple(modes) + tuple(static_modes)
+    modal = assemble_modes(aircraft, params, layout, names) if names else None
+    n_dyn, n_all = len(modes), len(names)
+    n_x = 4 + 2 * n_dyn
     n_el = len(layout.x_lift)
-    i_coord = 4 + 2 * np.arange(n_modes)
-    # Angle of attack of each element: alpha_j = (R0 + R1/U) x + (S0 + S1/U) u.
-    r0 = np.zeros((n_el, n_x))
-    r1 = np.zeros((n_el, n_x))
+    # Angle of attack of each element: alpha_j = (R0 + R1/U) x_ext + (S0 + S1/U) u.
+    r0 = np.zeros((n_el, n_x + n_all - n_dyn))
+    r1 = np.zeros_like(r0)
     s0 = np.zeros((n_el, len(INPUTS)))
-    s1 = np.zeros((n_el, len(INPUTS)))
+    s1 = np.zeros_like(s0)
     r0[:, 1] = 1.0
     r1[:, 3] = -layout.x_lift
-    s0[layout.canard, INPUTS.index("canard")] = 1.0
-    s1[:, INPUTS.index("gust")] = 1.0
+    s0[layout.canard, _CANARD] = 1.0
+    s1[:, _GUST] = 1.0
     if modal is not None:
-        r0[:, i_coord] = modal.alpha.T
-        r1[:, i_coord + 1] = modal.z_lift.T
+        r0[:, _coordinates(n_dyn, n_all)] = modal.alpha.T
+        r1[:, 4 + 2 * np.arange(n_dyn) + 1] = modal.z_lift[:n_dyn].T
     # Force weights: lift (up), pitching moment (nose-up), generalized forces.
     weights = np.vstack([np.ones(n_el), layout.x_lift]
                         + ([-modal.z_lift] if modal is not None else []))
-    lift_per_alpha = layout.area * layout.lift_slope
-    force_x0 = weights @ (lift_per_alpha[:, None] * r0)
-    force_x1 = weights @ (lift_per_alpha[:, None] * r1)
-    force_u0 = weights @ (lift_per_alpha[:, None] * s0)
-    force_u1 = weights @ (lift_per_alpha[:, None] * s1)
-    # Flaperon: section lift per radian on every wing strip, acting at its centre of pressure.
+    lift_per_alpha = (layout.area * layout.lift_slope)[:, None]
+    force_u0 = weights @ (lift_per_alpha * s0)
+    # Flaperon: the flap's section lift on every wing strip, at its centre of pressure.
     wing = layout.is_wing
-    flap_lift = np.where(wing, layout.area * params.flaperon_lift_effectiveness, 0.0)
+    flap_lift = np.where(wing, layout.area * layout.flap_lift_slope, 0.0)
     x_flap = np.where(wing, np.nan_to_num(layout.x_flaperon), 0.0)
     flap_weights = np.vstack([np.ones(n_el), x_flap]
                              + ([-modal.z_flaperon] if modal is not None else []))
-    force_u0[:, INPUTS.index("flaperon")] += flap_weights @ flap_lift
-    return Coefficients(aircraft, params, layout, modal, force_x0, force_x1, force_u0, force_u1,
-                        sensor_elastic_rotation)
+    force_u0[:, _FLAPERON] += flap_weights @ flap_lift
+    return Coefficients(
+        aircraft=aircraft, params=params, layout=layout, modes=modal,
+        static_modes=tuple(static_modes), force_x0=weights @ (lift_per_alpha * r0),
+        force_x1=weights @ (lift_per_alpha * r1), force_u0=force_u0,
+        force_u1=weights @ (lift_per_alpha * s1), sensor_elastic_rotation=sensor_elastic_rotation,
+    )
+
+
+def _coordinates(n_dyn: int, n_all: int) -> np.ndarray:
+    """Columns of every mode's coordinate in the extended state (dynamic, then static)."""
+    n_x = 4 + 2 * n_dyn
+    return np.concatenate([4 + 2 * np.arange(n_dyn), n_x + np.arange(n_all - n_dyn)])
+
+
+@dataclass(frozen=True)
+class Trim:
+    """Level-flight trim at each of N velocities.
+
+    ``alpha`` (N,) and ``canard`` (N,), rad: trim angle of attack of the body x-axis and
+    canard deflection; ``elastic`` (N, modes): static elastic coordinates of every mode
+    (dynamic, then quasi-static); ``generalized_load`` (N, modes): the trim loads'
+    generalized forces Q0 = K eta0 (lb ft per unit coordinate).
+    """
+
+    alpha: np.ndarray
+    canard: np.ndarray
+    elastic: np.ndarray
+    generalized_load: np.ndarray
+
+
+def _velocities(velocity) -> np.ndarray:
+    U = np.atleast_1d(np.asarray(velocity, dtype=float))
+    if U.ndim != 1 or np.any(~np.isfinite(U)) or np.any(U <= 0.0):
+        raise ValueError(f"velocity must be positive and finite (ft/s), got {velocity!r}")
+    return U
+
+
+def trim(coef: Coefficients, velocity) -> Trim:
+    """Level-flight trim at every velocity in ``velocity`` (ft/s): lift = weight, zero
+    pitching moment, static elastic equilibrium, flaperon undeflected (first order in alpha0).
+    """
+    U = _velocities(velocity)
+    modal = coef.modes
+    qbar = 0.5 * RHO_SEA_LEVEL * U**2
+    n_all = 0 if modal is None else len(modal.names)
+    coord = _coordinates(len(coef.mode_names), n_all)
+    # Unknowns (alpha0, canard0, eta0); rows (lift, moment, generalized forces).
+    per_q = np.hstack([coef.force_x0[:, [1]], coef.force_u0[:, [_CANARD]],
+                       coef.force_x0[:, coord]])
+    system = qbar[:, None, None] * per_q
+    stiffness = modal.stiffness if n_all else np.zeros((0, 0))
+    system[:, 2:, 2:] -= stiffness
+    rhs = np.zeros((len(U), 2 + n_all, 1))
+    rhs[:, 0] = coef.aircraft.mass * G
+    sol = np.linalg.solve(system, rhs)[..., 0]
+    eta0 = sol[:, 2:]
+    return Trim(alpha=sol[:, 0], canard=sol[:, 1], elastic=eta0,
+                generalized_load=eta0 @ stiffness.T)
 
 
 def batch_matrices(coef: Coefficients, velocity) -> tuple[np.ndarray, ...]:
@@ -130,54 +222,76 @@ def batch_matrices(coef: Coefficients, velocity) -> tuple[np.ndarray, ...]:
 
     Returns arrays of shape (N, n, n), (N, n, 3), (N, p, n), (N, p, 3).
     """
-    U = np.atleast_1d(np.asarray(velocity, dtype=float))
-    if np.any(~np.isfinite(U)) or np.any(U <= 0.0):
-        raise ValueError(f"velocity must be positive and finite (ft/s), got {velocity!r}")
-    ac, params, modal = coef.aircraft, coef.params, coef.modes
-    n_modes = len(coef.mode_names)
-    n_x = 4 + 2 * n_modes
-    m, inertia, S = ac.mass, ac.pitch_inertia, ac.wing_area
+    U = _velocities(velocity)
+    ac, modal = coef.aircraft, coef.modes
+    n_dyn = len(coef.mode_names)
+    n_x = 4 + 2 * n_dyn
+    N = len(U)
+    m, inertia = ac.mass, ac.pitch_inertia
     qbar = 0.5 * RHO_SEA_LEVEL * U**2
     u_inv = (1.0 / U)[:, None, None]
+    tr = trim(coef, U)
+    sin_a0, cos_a0 = np.sin(tr.alpha), np.cos(tr.alpha)
+    # Loads per extended state: element angles of attack times q S a, then the trim loads
+    # scaled by 2 dV/V = 2 (u0 + sin(alpha0) alpha).
     Fx = qbar[:, None, None] * (coef.force_x0 + coef.force_x1 * u_inv)
     Fu = qbar[:, None, None] * (coef.force_u0 + coef.force_u1 * u_inv)
+    trim_loads = np.hstack([np.full((N, 1), m * G), np.zeros((N, 1)), tr.generalized_load])
+    Fx[:, :, 0] += 2.0 * trim_loads
+    Fx[:, :, 1] += 2.0 * trim_loads * sin_a0[:, None]
+    Fx, Fu = _condense_static(coef, Fx, Fu)
     lift_x, moment_x, gen_x = Fx[:, 0], Fx[:, 1], Fx[:, 2:]
     lift_u, moment_u, gen_u = Fu[:, 0], Fu[:, 1], Fu[:, 2:]
 
-    N = len(U)
     A = np.zeros((N, n_x, n_x))
     B = np.zeros((N, n_x, len(INPUTS)))
     mU = (m * U)[:, None]
-    induced = 1.0 / (math.pi * params.oswald_efficiency * ac.wing_aspect_ratio)
-    cl0 = m * G / (qbar * S)
-    drag0 = qbar * S * (params.zero_lift_drag_coefficient + induced * cl0**2)
-    # u0 row: m U du0/dt = -2 D0 u0 - 2 K CL0 dL + L0 alpha - m g theta (stability axes).
-    induced_drag = (2.0 * induced * cl0)[:, None]
-    A[:, 0] = -induced_drag * lift_x / mU
-    A[:, 0, 0] += -2.0 * drag0 / (m * U)
-    A[:, 0, 1] += G / U
-    A[:, 0, 2] += -G / U
-    B[:, 0] = -induced_drag * lift_u / mU
-    # alpha row: m U (dalpha/dt - q) = -(dL_aero + 2 L0 u0).
+    # u0 row: body-axis kinematics; no chordwise aerodynamic force, constant thrust.
+    A[:, 0, 2] = -G / U * cos_a0
+    A[:, 0, 3] = -sin_a0
+    # alpha row: m V (dalpha/dt - q) = -dL.
     A[:, 1] = -lift_x / mU
-    A[:, 1, 0] += -2.0 * G / U
     A[:, 1, 3] += 1.0
     B[:, 1] = -lift_u / mU
     A[:, 2, 3] = 1.0
     A[:, 3] = moment_x / inertia
     B[:, 3] = moment_u / inertia
-    if n_modes:
-        minv = np.linalg.inv(modal.mass)
-        ic = 4 + 2 * np.arange(n_modes)
+    if n_dyn:
+        dyn = np.arange(n_dyn)
+        minv = np.linalg.inv(modal.mass[np.ix_(dyn, dyn)])
+        ic = 4 + 2 * dyn
         A[:, ic, ic + 1] = 1.0
-        structural = np.zeros((n_modes, n_x))
-        structural[:, ic] = -modal.stiffness
-        structural[:, ic + 1] = -modal.damping
+        structural = np.zeros((n_dyn, n_x))
+        structural[:, ic] = -modal.stiffness[np.ix_(dyn, dyn)]
+        structural[:, ic + 1] = -modal.damping[np.ix_(dyn, dyn)]
         A[:, ic + 1] = np.einsum("ij,njk->nik", minv, gen_x + structural)
         B[:, ic + 1] = np.einsum("ij,njk->nik", minv, gen_u)
 
     C, D = _outputs(coef, U, A, B)
     return A, B, C, D
+
+
+def _condense_static(coef: Coefficients, Fx: np.ndarray, Fu: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """Loads on the states and inputs with the quasi-static modes solved out.
+
+    ``Fx`` (N, rows, extended states) and ``Fu`` (N, rows, inputs) are loads in lb (lb ft);
+    each quasi-static mode s obeys K_s eta_s = Q_s(x, eta_s, u), so eta_s = S_x x + S_u u and
+    the returned loads on (lift, moment, dynamic modes' generalized forces) are
+    F[:, :n_x] + F[:, static] S_x and F_u + F[:, static] S_u.
+    """
+    n_dyn = len(coef.mode_names)
+    n_x = 4 + 2 * n_dyn
+    rows = np.arange(2 + n_dyn)
+    static = np.arange(n_x, Fx.shape[2])
+    if not len(static):
+        return Fx[:, rows], Fu[:, rows]
+    rows_s = 2 + n_dyn + np.arange(len(static))
+    lhs = coef.modes.stiffness[np.ix_(rows_s - 2, rows_s - 2)] - Fx[:, rows_s][:, :, static]
+    s_x = np.linalg.solve(lhs, Fx[:, rows_s, :n_x])
+    s_u = np.linalg.solve(lhs, Fu[:, rows_s])
+    coupling = Fx[:, rows][:, :, static]
+    return Fx[:, rows, :n_x] + coupling @ s_x, Fu[:, rows] + coupling @ s_u
 
 
 def _outputs(coef: Coefficients, U: np.ndarray, A: np.ndarray, B: np.ndarray):
@@ -196,13 +310,13 @@ def _outputs(coef: Coefficients, U: np.ndarray, A: np.ndarray, B: np.ndarray):
     C[:, 1, 3] += U
     D[:, 1] = -Uc * B[:, 1] + x_p * B[:, 3]
     if n_modes:
-        z_pilot = modal.fuselage_z(x_p)
+        z_pilot = modal.fuselage_z(x_p)[:n_modes]
         ic = 4 + 2 * np.arange(n_modes)
         C[:, 1] -= np.einsum("i,nik->nk", z_pilot, A[:, ic + 1])
         D[:, 1] -= np.einsum("i,nik->nk", z_pilot, B[:, ic + 1])
         if coef.sensor_elastic_rotation:
-            C[:, 2, ic] = modal.pitch
-            C[:, 3, ic + 1] = modal.pitch
+            C[:, 2, ic] = modal.pitch[:n_modes]
+            C[:, 3, ic + 1] = modal.pitch[:n_modes]
         C[:, 4 + np.arange(2 * n_modes), 4 + np.arange(2 * n_modes)] = 1.0
     C[:, 1] /= G
     D[:, 1] /= G
@@ -212,9 +326,10 @@ def _outputs(coef: Coefficients, U: np.ndarray, A: np.ndarray, B: np.ndarray):
 @lru_cache(maxsize=32)
 def _cached_coefficients(
     aircraft: Aircraft, params: ModelParameters, modes: tuple[str, ...], strips: int,
-    sensor_elastic_rotation: bool,
+    sensor_elastic_rotation: bool, static_modes: tuple[str, ...],
 ) -> Coefficients:
-    return build_coefficients(aircraft, params, modes, strips, sensor_elastic_rotation)
+    return build_coefficients(aircraft, params, modes, strips, sensor_elastic_rotation,
+                              static_modes)
 
 
 @lru_cache(maxsize=1)
@@ -236,15 +351,20 @@ def coefficients(
     strips: int = DEFAULT_STRIPS,
     sensor_elastic_rotation: bool = True,
 ) -> Coefficients:
-    """The (cached) model coefficients for the packaged or given data."""
+    """The (cached) model coefficients for the packaged or given data.
+
+    ``flexible=True``: bending dynamic and torsion quasi-static, or both dynamic with
+    ``torsion=True``; ``flexible=False``: the rigid aircraft (no elastic mode at all).
+    """
     modes: tuple[str, ...] = ()
+    static: tuple[str, ...] = ()
     if flexible:
-        modes = ("bending", "torsion") if torsion else ("bending",)
+        modes, static = (("bending", "torsion"), ()) if torsion else (("bending",), ("torsion",))
     elif torsion:
         raise ValueError("torsion=True needs flexible=True")
     return _cached_coefficients(
         aircraft or _default_aircraft(), parameters or _default_parameters(), modes, strips,
-        sensor_elastic_rotation,
+        sensor_elastic_rotation, static,
     )
 
 
@@ -261,7 +381,8 @@ def linearize(
     """Linear model at ``velocity`` ft/s, sea level, as a named python-control StateSpace.
 
     ``flexible=False`` gives the rigid 4-state aircraft (Eq. 2); ``flexible=True`` adds the
-    first wing bending mode (Eq. 1) and, with ``torsion=True``, the first torsion mode.
+    first wing bending mode (Eq. 1), with the first torsion mode quasi-static, or dynamic
+    (two more states) with ``torsion=True``.
     Inputs are ('flaperon', 'canard', 'gust'); see the module docstring for units.
     """
     if not np.isscalar(velocity):

@@ -30,13 +30,9 @@ SPECS: dict[str, ParameterSpec] = {
         "in", 330.0, 420.0,
         "fuselage station of the canard aerodynamic centre (Table 1 gives the hinge at 380)"),
     "wing_elastic_axis": ParameterSpec(
-        "chord", 0.25, 0.65,
+        "chord", 0.15, 0.65,
         "chordwise position of the wing elastic and mass axis, fraction of chord from the "
         "leading edge (Table 1 locates the wing by its root midchord)"),
-    "zero_lift_drag_coefficient": ParameterSpec(
-        "1", 0.005, 0.06, "zero-lift drag coefficient on the wing area (u0 row only)"),
-    "oswald_efficiency": ParameterSpec(
-        "1", 0.5, 1.0, "span efficiency of the induced drag K = 1/(pi e AR)"),
     "wing_mass": ParameterSpec(
         "slug", 5.0, 150.0,
         "mass of both wings, uniform along the elastic axis (part of the Table 1 mass)"),
@@ -45,18 +41,16 @@ SPECS: dict[str, ParameterSpec] = {
         "first bending mode shape of the cantilever wing, phi(eta) = eta**p, eta = y/semispan"),
     "structural_damping_ratio": ParameterSpec(
         "1", 0.0, 0.10, "structural damping ratio of every elastic mode"),
-    "flaperon_lift_effectiveness": ParameterSpec(
-        "1/rad", 0.5, 6.0,
-        "section lift coefficient per radian of full-span trailing-edge flaperon deflection"),
-    "flaperon_center_of_pressure": ParameterSpec(
-        "chord", 0.25, 0.9,
-        "chordwise point where the flaperon's incremental lift acts, fraction of chord from "
-        "the leading edge"),
+    "flaperon_chord_ratio": ParameterSpec(
+        "1", 0.03, 0.40,
+        "flap-chord ratio E = c_f/c of the full-span trailing-edge flaperon; thin-airfoil "
+        "(Glauert) theory turns it into the flap's section lift and pitching moment"),
     "pilot_station": ParameterSpec(
         "in", 0.0, 380.0, "fuselage station of the pilot (n_z sensor), ahead of the canard"),
     "wing_torsional_inertia": ParameterSpec(
         "slug*ft", 0.1, 50.0,
-        "pitch inertia of the wing per unit length about its elastic axis (torsion option)"),
+        "pitch inertia of the wing per unit length about its elastic axis; with the Table 1 "
+        "torsion frequency it sets the wing's torsional stiffness"),
     "stick_time_constant": ParameterSpec(
         "s", 0.02, 2.0,
         "tau_n of the stable Gauss-Markov stick d(delta_s)/dt = -delta_s/tau_n + v (Eq. 3)"),
@@ -69,13 +63,10 @@ class ModelParameters:
 
     canard_ac_station: float
     wing_elastic_axis: float
-    zero_lift_drag_coefficient: float
-    oswald_efficiency: float
     wing_mass: float
     bending_shape_exponent: float
     structural_damping_ratio: float
-    flaperon_lift_effectiveness: float
-    flaperon_center_of_pressure: float
+    flaperon_chord_ratio: float
     pilot_station: float
     wing_torsional_inertia: float
     stick_time_constant: float
