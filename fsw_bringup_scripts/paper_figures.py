@@ -1,7 +1,10 @@
-"""Figures 1-15 of the paper from the fitted model, and the claims the paper's text makes.
+"""Figures 1-15 of the paper from the fitted model, the claims the paper's text makes, and
+three figures the paper does not have (flaperon effectiveness, Fig. 2 read both ways is in
+fig02, Table 4's sensitivity to the n_z pickup).
 
 Root loci are over 500-2000 ft/s (Table 2's L..H), upper half plane, phugoid roots left out
-as in the paper; designs are the paper's, at 1000 ft/s with rho = 25.
+as in the paper (locus_figure.draw_locus names the branches and marks Table 2's
+velocities); designs are the paper's, at 1000 ft/s with rho = 25.
 """
 
 from __future__ import annotations
@@ -15,19 +18,30 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from fsw_plant import linearize, linearize_batch, paper
+from fsw_bringup_scripts.locus_figure import PHUGOID_LIMIT, draw_locus
+from fsw_plant import linearize, linearize_batch, load_aircraft, paper
 from fsw_plant.model import INPUTS, state_names
-from fsw_sas.implementation import output_feedback_gains, output_feedback_law
-from fsw_sas.locus import velocity_locus
+from fsw_sas.implementation import (
+    output_feedback_gains,
+    output_feedback_law,
+    output_feedback_loop,
+    state_feedback_loop,
+)
 from fsw_sas.modal import modal_measures_over_velocity, selection
 from fsw_sas.responses import sharp_gust_response
+from fsw_sas.synthesis import synthesize
 
 #: Velocity grid of the loci, ft/s.
 LOCUS_VELOCITIES = np.linspace(500.0, 2000.0, 151)
 #: Wider grid used only to find where branches cross into the right half-plane.
 STABILITY_VELOCITIES = np.linspace(500.0, 3000.0, 501)
-#: Roots slower than this (1/s) are the phugoid, left out of the loci as in the paper.
-PHUGOID_LIMIT = 0.5
+#: Grid on which the band of stable velocities around the design point is found, ft/s.
+BAND_VELOCITIES = np.linspace(100.0, 3000.0, 581)
+#: Velocity grid of the flaperon-effectiveness figure, ft/s.
+EFFECTIVENESS_VELOCITIES = np.linspace(100.0, 2000.0, 191)
+#: Scales of Table 4's n_z pickup (the Z_T column of the n_z output) in its sensitivity figure.
+PICKUP_SCALES = np.linspace(0.8, 1.4, 241)
+RIGID = state_names(())
 FLEX = state_names(("bending",))
 
 
@@ -45,26 +59,6 @@ def closed_loop_matrices(velocities: np.ndarray, flexible: bool, gain: np.ndarra
     return A + Bs @ K_x
 
 
-def plot_locus(ax, velocities: np.ndarray, branches: np.ndarray, title: str) -> None:
-    keep = np.max(np.abs(branches), axis=0) > PHUGOID_LIMIT
-    for j in np.flatnonzero(keep):
-        b = branches[:, j]
-        ax.plot(b.real, np.abs(b.imag), "-", lw=1.2)
-    for label, v in paper.VELOCITY_LABELS.items():
-        k = int(np.argmin(np.abs(velocities - v)))
-        for j in np.flatnonzero(keep):
-            z = branches[k, j]
-            ax.plot(z.real, abs(z.imag), "k.", ms=5)
-            ax.annotate(label, (z.real, abs(z.imag)), textcoords="offset points",
-                        xytext=(3, 3), fontsize=8)
-    ax.axvline(0.0, color="0.6", lw=0.8)
-    ax.set_xlabel("real part, 1/s")
-    ax.set_ylabel("imaginary part, rad/s")
-    ax.set_title(title, fontsize=10)
-    ax.set_ylim(bottom=-2.0)
-    ax.grid(alpha=0.3)
-
-
 def instability_velocity(A: np.ndarray, velocities: np.ndarray) -> float | None:
     """Lowest velocity (ft/s, interpolated) where a root enters the right half-plane."""
     top = np.max(np.linalg.eigvals(A).real, axis=1)
@@ -78,18 +72,46 @@ def instability_velocity(A: np.ndarray, velocities: np.ndarray) -> float | None:
     return float(v0 + (v1 - v0) * (-a0) / (a1 - a0))
 
 
-def _save(fig, out: Path, number: int) -> None:
-    fig.tight_layout()
-    fig.savefig(out / f"fig{number:02d}.png", dpi=110)
+def stable_band(A: np.ndarray, velocities: np.ndarray) -> tuple[float, float]:
+    """(lowest, highest) velocity of the contiguous stable band that holds the design
+    velocity, ft/s, on the grid ``velocities`` (a band edge on the grid's end is that end)."""
+    stable = np.max(np.linalg.eigvals(A).real, axis=1) < 0.0
+    k = int(np.argmin(np.abs(velocities - paper.DESIGN_VELOCITY)))
+    if not stable[k]:
+        raise ValueError("the design is unstable at the design velocity")
+    lo = k
+    while lo > 0 and stable[lo - 1]:
+        lo -= 1
+    hi = k
+    while hi < len(stable) - 1 and stable[hi + 1]:
+        hi += 1
+    return float(velocities[lo]), float(velocities[hi])
+
+
+def _save(fig, out: Path, name: str) -> None:
+    fig.savefig(out / f"{name}.png", dpi=110)
     plt.close(fig)
 
 
-def locus_figure(out: Path, number: int, A: np.ndarray, title: str) -> np.ndarray:
-    branches = velocity_locus(A, LOCUS_VELOCITIES)
-    fig, ax = plt.subplots(figsize=(6.4, 4.8))
-    plot_locus(ax, LOCUS_VELOCITIES, branches, f"Fig. {number}: {title}")
-    _save(fig, out, number)
+def locus_figure(out: Path, number: int, A: np.ndarray, states: tuple[str, ...],
+                 title: str) -> np.ndarray:
+    fig, ax = plt.subplots(figsize=(8.4, 4.8), layout="constrained")
+    branches = draw_locus(ax, LOCUS_VELOCITIES, A, states)
+    ax.set_title(f"Fig. {number}: {title}", fontsize=10)
+    _save(fig, out, f"fig{number:02d}")
     return branches
+
+
+def redesigned_matrices(velocities: np.ndarray, flexible: bool, gamma: float = 0.0,
+                        beta: float = 1.0) -> np.ndarray:
+    """Closed-loop A over velocity with the design re-synthesized at every velocity."""
+    A = []
+    for v in velocities:
+        plant = linearize(float(v), flexible=flexible)
+        design = synthesize(plant, rho=paper.RHO, gamma=gamma, beta=beta)
+        cols = [INPUTS.index(s) for s in design.surfaces]
+        A.append(plant.A + plant.B[:, cols] @ design.G_x)
+    return np.array(A)
 
 
 def response_figure(out: Path, number: int, responses: list[tuple[str, object]],
@@ -105,7 +127,8 @@ def response_figure(out: Path, number: int, responses: list[tuple[str, object]],
     for ax in axes:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    _save(fig, out, number)
+    fig.tight_layout()
+    _save(fig, out, f"fig{number:02d}")
 
 
 def modal_figure(out: Path, number: int, velocities: np.ndarray, measure: np.ndarray,
@@ -123,7 +146,8 @@ def modal_figure(out: Path, number: int, velocities: np.ndarray, measure: np.nda
     ax.set_title(f"Fig. {number}: {title}", fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    _save(fig, out, number)
+    fig.tight_layout()
+    _save(fig, out, f"fig{number:02d}")
     return curves
 
 
@@ -143,8 +167,10 @@ def mode_classes(eigenvalues: np.ndarray) -> dict[str, list[int]]:
     }
 
 
-def claim(figure: str, text: str, holds: bool, evidence: str) -> dict:
-    return {"figure": figure, "claim": text, "holds": bool(holds), "evidence": evidence}
+def claim(figure: str, text: str, holds: bool, evidence: str, reading: str = "") -> dict:
+    """One claim of the paper's text; ``reading`` states how the figure is read."""
+    return {"figure": figure, "claim": text, "holds": bool(holds), "evidence": evidence,
+            "reading": reading}
 
 
 def make_all(out: Path, tables: dict, progress: Callable[[str], object] = print) -> list[dict]:
@@ -159,43 +185,54 @@ def make_all(out: Path, tables: dict, progress: Callable[[str], object] = print)
 
     # Fig. 1: open loop.
     A_open = linearize_batch(V, flexible=True)[0]
-    locus_figure(out, 1, A_open, "open-loop velocity root locus (flexible aircraft)")
+    locus_figure(out, 1, A_open, FLEX, "open-loop velocity root locus (flexible aircraft)")
     eig = np.linalg.eigvals(A_open)
-    n_unstable = np.sum(eig.real > 0, axis=1)
-    real_unstable = np.all(np.abs(eig.imag[eig.real > 0]) < 1e-9)
-    claims.append(claim("Fig. 1", "one real root is unstable at every velocity",
-                        np.all(n_unstable == 1) and real_unstable,
-                        f"unstable roots per velocity: {n_unstable.min()}..{n_unstable.max()} "
-                        f"over {V[0]:.0f}-{V[-1]:.0f} ft/s; smallest unstable root "
-                        f"{np.min(np.max(eig.real, axis=1)):.2f} 1/s"))
+    fast = np.abs(eig) > PHUGOID_LIMIT
+    unstable = fast & (eig.real > 0)
+    n_unstable = np.sum(unstable, axis=1)
+    phugoid_re = np.max(np.abs(eig.real[~fast]))
+    claims.append(claim("Fig. 1", "one real root is unstable at every velocity (phugoid not "
+                        "shown)",
+                        np.all(n_unstable == 1) and np.all(np.abs(eig.imag[unstable]) < 1e-9),
+                        f"unstable non-phugoid roots per velocity: {n_unstable.min()}.."
+                        f"{n_unstable.max()} over {V[0]:.0f}-{V[-1]:.0f} ft/s; smallest "
+                        f"unstable root {np.min(np.max(eig.real, axis=1)):.2f} 1/s; the "
+                        f"drag-free phugoid is neutral (|real part| <= {phugoid_re:.4f} 1/s)"))
 
-    # Figs. 2 and 3: rigid design on the rigid aircraft, state vs output feedback.
+    # Figs. 2 and 3: rigid design on the rigid aircraft, state vs output feedback. Fig. 2 is
+    # drawn both ways: the 1000 ft/s gains held (A) and a design per velocity (B).
     A2 = closed_loop_matrices(V, False, rigid_design.G_x, rigid_design.surfaces, False)
+    A2b = redesigned_matrices(V, False)
     A3 = closed_loop_matrices(V, False, law.G_y, law.surfaces, True)
-    b2 = locus_figure(out, 2, A2, "rigid design, state feedback (rigid aircraft)")
-    locus_figure(out, 3, A3, "rigid design, output feedback (rigid aircraft)")
-    sp2 = b2[:, np.max(np.abs(b2), axis=0) > PHUGOID_LIMIT]
-    complex_v = V[np.max(np.abs(sp2.imag), axis=1) > 1e-9]
-    where = (f"complex between {complex_v[0]:.0f} and {complex_v[-1]:.0f} ft/s"
-             if len(complex_v) else "real throughout")
-    claims.append(claim("Fig. 2", "short-period roots real and stable over 500-2000 ft/s "
-                        "(rigid design, state feedback)",
-                        len(complex_v) == 0 and np.max(sp2.real) < 0,
-                        f"{where}; max |imag| {np.max(np.abs(sp2.imag)):.2g} rad/s; max real "
-                        f"part {np.max(sp2.real):.2f} 1/s"))
+    fig, axes = plt.subplots(1, 2, figsize=(13.0, 4.8), layout="constrained")
+    b2 = draw_locus(axes[0], V, A2, RIGID)
+    b2b = draw_locus(axes[1], V, A2b, RIGID)
+    axes[0].set_title("Fig. 2 (A): Table 3 gains held, state feedback", fontsize=10)
+    axes[1].set_title("Fig. 2 (B): a design per velocity (rho = 25), state feedback",
+                      fontsize=10)
+    _save(fig, out, "fig02")
+    locus_figure(out, 3, A3, RIGID, "rigid design, output feedback (rigid aircraft)")
+    for reading, branches in (("A: Table 3 gains held", b2), ("B: a design per velocity", b2b)):
+        complex_v = V[np.max(np.abs(branches.imag), axis=1) > 1e-9]
+        where = (f"complex between {complex_v[0]:.0f} and {complex_v[-1]:.0f} ft/s"
+                 if len(complex_v) else "real throughout")
+        low = np.sort_complex(branches[0])
+        claims.append(claim("Fig. 2", "short-period roots real and stable over 500-2000 ft/s",
+                            len(complex_v) == 0 and np.max(branches.real) < 0,
+                            f"{where}; at 500 ft/s {_roots(low)}; max real part "
+                            f"{np.max(branches.real):.2f} 1/s", reading=reading))
     diff = np.max(np.abs(np.sort_complex(np.linalg.eigvals(A2)) -
                          np.sort_complex(np.linalg.eigvals(A3))), axis=1)
     kd = int(np.argmin(np.abs(V - 1000.0)))
     ko = int(np.argmin(np.abs(V - 1400.0)))
-    claims.append(claim("Fig. 3 vs 2", "output and state feedback agree at the design "
-                        "condition and differ off-design",
+    claims.append(claim("Fig. 3 vs 2", "output and state feedback of the same gains agree at "
+                        "the design condition and differ off-design",
                         diff[kd] < 1e-6 and diff[ko] > 0.1,
                         f"max root difference {diff[kd]:.1e} 1/s at 1000 ft/s, "
-                        f"{diff[ko]:.2f} 1/s at 1400 ft/s, {diff[-1]:.2f} 1/s at 2000 ft/s"))
+                        f"{diff[ko]:.2f} 1/s at 1400 ft/s, {diff[-1]:.2f} 1/s at 2000 ft/s",
+                        reading="A (a comparison of implementations of one set of gains)"))
 
     # Figs. 4-5: gust responses, rigid design, rigid vs flexible aircraft.
-    from fsw_sas.implementation import output_feedback_loop, state_feedback_loop
-
     progress("gust responses ...")
     resp = {}
     for number, velocity in ((4, 1000.0), (5, 1400.0)):
@@ -208,7 +245,7 @@ def make_all(out: Path, tables: dict, progress: Callable[[str], object] = print)
 
     # Fig. 6: rigid design on the flexible aircraft; stability boundaries vs Fig. 3.
     A6 = closed_loop_matrices(V, True, law.G_y, law.surfaces, True)
-    locus_figure(out, 6, A6, "rigid design, output feedback on the flexible aircraft")
+    locus_figure(out, 6, A6, FLEX, "rigid design, output feedback on the flexible aircraft")
     Vs = STABILITY_VELOCITIES
     v3 = instability_velocity(closed_loop_matrices(Vs, False, law.G_y, law.surfaces, True), Vs)
     v6 = instability_velocity(closed_loop_matrices(Vs, True, law.G_y, law.surfaces, True), Vs)
@@ -216,7 +253,8 @@ def make_all(out: Path, tables: dict, progress: Callable[[str], object] = print)
                         "goes unstable at a lower velocity than on the rigid aircraft",
                         v6 is not None and (v3 is None or v6 < v3),
                         f"flexible: unstable from {_v(v6)}; rigid: {_v(v3)} "
-                        f"(searched {Vs[0]:.0f}-{Vs[-1]:.0f} ft/s)"))
+                        f"(searched {Vs[0]:.0f}-{Vs[-1]:.0f} ft/s)",
+                        reading="the 1000 ft/s gains held (output feedback)"))
 
     # Figs. 7-10: modal observability and controllability of the open-loop flexible aircraft.
     A, B, _, _ = linearize_batch(V, flexible=True)
@@ -263,23 +301,29 @@ def make_all(out: Path, tables: dict, progress: Callable[[str], object] = print)
     # Figs. 11-15: flexible designs (state feedback on the flexible aircraft).
     flex_design, _ = d["canard"]
     A11 = closed_loop_matrices(V, True, flex_design.G_x, flex_design.surfaces, False)
-    b11 = locus_figure(out, 11, A11, "flexible canard design")
+    b11 = locus_figure(out, 11, A11, FLEX, "flexible canard design")
     v11 = instability_velocity(closed_loop_matrices(Vs, True, flex_design.G_x,
                                                     flex_design.surfaces, False), Vs)
     claims.append(claim("Fig. 11 vs 6", "the flexible design stays stable to a higher "
                         "velocity than the rigid design on the flexible aircraft",
                         v6 is not None and (v11 is None or v11 > v6),
                         f"flexible design unstable from {_v(v11)}; rigid design on the "
-                        f"flexible aircraft from {_v(v6)}"))
+                        f"flexible aircraft from {_v(v6)}",
+                        reading="the 1000 ft/s gains held (a design per velocity, an LQR, "
+                                "never goes unstable)"))
     sp11 = np.sort(b11[kd][np.abs(b11[kd].imag) < 1e-9].real)[:2]
     sp2d = np.sort(b2[kd][np.abs(b2[kd].imag) < 1e-9].real)[:2]
     close = np.max(np.abs(sp11 - sp2d) / np.abs(sp2d))
+    low11 = np.sort_complex(b11[0][np.abs(b11[0].imag) < 20.0])
     claims.append(claim("Fig. 11 vs 2", "the short-period branch is close to the rigid "
                         "design's, real roots almost identical at 1000 ft/s",
                         close < 0.15,
                         f"real roots at 1000 ft/s: {sp11[0]:.2f}, {sp11[1]:.2f} (flexible "
                         f"design) vs {sp2d[0]:.2f}, {sp2d[1]:.2f} (Fig. 2); largest "
-                        f"difference {close:.1%}"))
+                        f"difference {close:.1%}. At 500 ft/s: {_roots(low11)} (Fig. 11) vs "
+                        f"{_roots(np.sort_complex(b2[0]))} (Fig. 2 A) and "
+                        f"{_roots(np.sort_complex(b2b[0]))} (Fig. 2 B)",
+                        reading="A (Fig. 11 holds the 1000 ft/s gains; so does Fig. 2 A)"))
     flex_resp = {}
     for number, velocity in ((12, 1000.0), (13, 1400.0)):
         r = sharp_gust_response(state_feedback_loop(linearize(velocity), flex_design), velocity)
@@ -301,22 +345,30 @@ def make_all(out: Path, tables: dict, progress: Callable[[str], object] = print)
     both_design, _ = d["both"]
     A14 = closed_loop_matrices(V, True, flap_design.G_x, flap_design.surfaces, False)
     A15 = closed_loop_matrices(V, True, both_design.G_x, both_design.surfaces, False)
-    locus_figure(out, 14, A14, "flexible design, flaperon only")
-    locus_figure(out, 15, A15, "flexible design, canard and flaperon")
-    v14 = instability_velocity(closed_loop_matrices(Vs, True, flap_design.G_x,
-                                                    flap_design.surfaces, False), Vs)
+    locus_figure(out, 14, A14, FLEX, "flexible design, flaperon only")
+    locus_figure(out, 15, A15, FLEX, "flexible design, canard and flaperon")
+    Vb = BAND_VELOCITIES
+    band14 = stable_band(closed_loop_matrices(Vb, True, flap_design.G_x, flap_design.surfaces,
+                                              False), Vb)
+    band11 = stable_band(closed_loop_matrices(Vb, True, flex_design.G_x, flex_design.surfaces,
+                                              False), Vb)
+    v_rev = reversal_velocity(EFFECTIVENESS_VELOCITIES,
+                              flaperon_effectiveness(EFFECTIVENESS_VELOCITIES)["lift, torsion"])
     r14 = sharp_gust_response(state_feedback_loop(linearize(1000.0), flap_design), 1000.0)
     peak14 = float(np.max(np.abs(r14.q)))
     peak12 = float(np.max(np.abs(flex_resp[1000.0].q)))
     claims.append(claim("Fig. 14", "flaperon-only control stabilizes the aircraft at the design "
-                        "condition but is less desirable than canard-only: its stability "
-                        "boundary comes at a lower velocity",
-                        np.max(np.linalg.eigvals(A14[kd]).real) < 0 and v14 is not None
-                        and (v11 is None or v14 < v11),
-                        f"unstable from {_v(v14)} (flaperon) vs {_v(v11)} (canard); peak gust "
-                        f"pitch rate at 1000 ft/s {np.degrees(peak14):.3f} deg/s (flaperon) vs "
-                        f"{np.degrees(peak12):.3f} deg/s (canard), so the gust response alone "
-                        "does not show it"))
+                        "condition but is less desirable than canard-only: it stays stable over "
+                        "a narrower band of velocities",
+                        band14[1] - band14[0] < band11[1] - band11[0],
+                        f"stable from {band14[0]:.0f} to {band14[1]:.0f} ft/s (flaperon) vs "
+                        f"{band11[0]:.0f} to {band11[1]:.0f} ft/s (canard; grid "
+                        f"{Vb[0]:.0f}-{Vb[-1]:.0f} ft/s); the flaperon's lift reverses at "
+                        f"{_v(v_rev)}"
+                        f"; peak gust pitch rate at 1000 ft/s {np.degrees(peak14):.3f} deg/s "
+                        f"(flaperon) vs {np.degrees(peak12):.3f} deg/s (canard), so the gust "
+                        "response alone does not show it",
+                        reading="the 1000 ft/s gains held"))
     signs = tables["table4_signs"]
     expected = {"Z_T": 1, "Z_T_dot": -1}
     claims.append(claim("Table 4 (signs)", "Z_T is positive tip-down: in both real modes of the "
@@ -332,7 +384,133 @@ def make_all(out: Path, tables: dict, progress: Callable[[str], object] = print)
                         "combined flaperon)", ordering,
                         f"canard {t6['canard'][1]:.4f} > {t6['both'][1]:.4f}; flaperon "
                         f"{t6['flaperon'][0]:.4f} > {t6['both'][0]:.4f} rad"))
+    flaperon_effectiveness_figure(out)
+    pickup_figure(out, rigid_design, rigid)
     return claims
+
+
+def flaperon_effectiveness(velocities: np.ndarray) -> dict[str, np.ndarray]:
+    """Static flaperon loads of the flexible aircraft over the rigid wing's, per velocity.
+
+    'lift, torsion' is the 6-state model's flaperon lift (torsion quasi-static, bending held);
+    'lift, torsion + bending' and 'moment, torsion + bending' also let the bending mode
+    deflect statically (rigid-body states held at zero). Moments are about the cg.
+    """
+    m, inertia = load_aircraft().mass, load_aircraft().pitch_inertia
+    A, B, _, _ = linearize_batch(velocities, flexible=True)
+    _, Br, _, _ = linearize_batch(velocities, flexible=False)
+    rigid_lift = -Br[:, 1, 0] * m * velocities
+    rigid_moment = Br[:, 3, 0] * inertia
+    z_static = -B[:, 5, 0] / A[:, 5, 4]
+    lift = -B[:, 1, 0] * m * velocities
+    lift_bent = -(B[:, 1, 0] + A[:, 1, 4] * z_static) * m * velocities
+    moment_bent = (B[:, 3, 0] + A[:, 3, 4] * z_static) * inertia
+    return {"lift, torsion": lift / rigid_lift,
+            "lift, torsion + bending": lift_bent / rigid_lift,
+            "moment, torsion + bending": moment_bent / rigid_moment}
+
+
+def bending_divergence_velocity() -> float | None:
+    """Velocity (ft/s) where the bending mode's static stiffness, aerodynamics included
+    (rigid-body states held), reaches zero: the forward-swept wing's wash-in divergence."""
+    V = STABILITY_VELOCITIES
+    return reversal_velocity(V, -linearize_batch(V, flexible=True)[0][:, 5, 4])
+
+
+def reversal_velocity(velocities: np.ndarray, ratio: np.ndarray) -> float | None:
+    """Lowest velocity (ft/s, interpolated) where ``ratio`` changes sign."""
+    idx = np.flatnonzero(np.sign(ratio[1:]) != np.sign(ratio[:-1]))
+    if not len(idx):
+        return None
+    k = idx[0]
+    return float(velocities[k] - ratio[k] * (velocities[k + 1] - velocities[k])
+                 / (ratio[k + 1] - ratio[k]))
+
+
+def flaperon_effectiveness_figure(out: Path) -> None:
+    V = EFFECTIVENESS_VELOCITIES
+    curves = flaperon_effectiveness(V)
+    fig, ax = plt.subplots(figsize=(7.6, 4.6), layout="constrained")
+    for name, curve in curves.items():
+        ax.plot(V, curve, label=name)
+    v_rev = reversal_velocity(V, curves["lift, torsion"])
+    if v_rev is not None:
+        ax.axvline(v_rev, color="C3", ls=":", lw=1.0,
+                   label=f"lift reversal (torsion), {v_rev:.0f} ft/s")
+    v_div = bending_divergence_velocity()
+    if v_div is not None:
+        ax.axvline(v_div, color="C2", ls="-.", lw=1.0,
+                   label=f"static bending divergence (wash-in), {v_div:.0f} ft/s")
+    ax.set_ylim(-2.0, 4.0)
+    ax.axvline(paper.DESIGN_VELOCITY, color="0.5", ls="--", lw=0.8, label="design, 1000 ft/s")
+    ax.axhline(0.0, color="0.6", lw=0.8)
+    ax.set_xlabel("velocity (sea level), ft/s")
+    ax.set_ylabel("flexible / rigid wing")
+    ax.set_title("Flaperon effectiveness: thin-airfoil flap on the torsionally flexible wing",
+                 fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    _save(fig, out, "flaperon_effectiveness")
+
+
+def pickup_loop_roots(scales: np.ndarray, design, rigid) -> np.ndarray:
+    """Roots (len(scales), 6) of Table 4's flexible implementation (the rigid design's output
+    feedback on the flexible aircraft at 1000 ft/s) with the Z_T column of the n_z output
+    (its static elastic pickup, g per unit Z_T) multiplied by each scale."""
+    import control
+
+    law = output_feedback_law(design, rigid)
+    flex = linearize(paper.DESIGN_VELOCITY)
+    roots = []
+    for k in scales:
+        C = flex.C.copy()
+        C[1, 4] *= k
+        plant = control.ss(flex.A, flex.B, C, flex.D, states=list(flex.state_labels),
+                           inputs=list(flex.input_labels), outputs=list(flex.output_labels))
+        roots.append(np.sort_complex(np.linalg.eigvals(output_feedback_loop(plant, law).A)))
+    return np.array(roots)
+
+
+def attitude_roots(roots: np.ndarray) -> np.ndarray:
+    """The two attitude roots (not bending, not phugoid) of each row of ``roots``, sorted by
+    real part: shape (N, 2)."""
+    out = []
+    for row in roots:
+        pick = row[(np.abs(row) > PHUGOID_LIMIT) & (np.abs(row.imag) < 30.0)]
+        out.append(pick[np.argsort(pick.real)])
+    return np.array(out)
+
+
+def pickup_figure(out: Path, design, rigid) -> None:
+    flex = linearize(paper.DESIGN_VELOCITY)
+    pickup = flex.C[1, 4] * PICKUP_SCALES
+    attitude = attitude_roots(pickup_loop_roots(PICKUP_SCALES, design, rigid))
+    fig, ax = plt.subplots(figsize=(7.6, 4.6), layout="constrained")
+    for j, name in enumerate(("faster", "slower")):
+        ax.plot(-pickup, attitude[:, j].real, color=f"C{j}", lw=1.3,
+                label=f"{name} attitude root (real part; one pair once they merge)")
+    for value in (-13.56, -8.24):
+        ax.axhline(value, color="C3", ls=":", lw=1.0,
+                   label="Table 4 (paper): -13.56, -8.24" if value == -13.56 else None)
+    ax.axvline(-flex.C[1, 4], color="0.5", ls="--", lw=0.8,
+               label=f"this model: {-flex.C[1, 4]:.0f} g per unit Z_T")
+    ax.set_xlabel("-C[n_z, Z_T]: static elastic n_z pickup at the pilot, g per unit Z_T")
+    ax.set_ylabel("real part, 1/s")
+    ax.set_title("Table 4 flexible implementation: real roots against the n_z pickup",
+                 fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    _save(fig, out, "table4_pickup")
+
+
+def _roots(roots: np.ndarray) -> str:
+    """Roots as text, each conjugate pair once (upper member, +- j)."""
+    parts = []
+    for z in roots:
+        if z.imag < -1e-9:
+            continue
+        parts.append(f"{z.real:.2f} +- j{z.imag:.2f}" if z.imag > 1e-9 else f"{z.real:.2f}")
+    return ", ".join(parts)
 
 
 def _v(v: float | None) -> str:

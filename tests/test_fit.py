@@ -35,7 +35,12 @@ def test_no_fitted_parameter_lands_on_a_bound(result):
     assert result.at_bounds == []
 
 
-def test_fitted_targets_are_met(result):
-    # Each fitted target within 1.5 % (the worst, Table 5's fast real root, is 1.2 %).
-    worst = max(abs(v) for v in result.residuals.values())
-    assert worst < 0.015, result.residuals
+@pytest.mark.parametrize(("stage", "tolerance"), [("rigid", 0.015), ("elastic", 0.015),
+                                                  ("flaperon", 0.04)])
+def test_fitted_targets_are_met(result, stage, tolerance):
+    # Two parameters per stage. Rigid (5 targets) and elastic (6): every residual within
+    # 1.5 % (worst: Table 5's fast real root, 1.3 %). Flaperon (8 targets: four roots, three
+    # gains and the Table 6 RMS): within 4 % (worst: the slow real root, 3.5 %).
+    info = next(s for s in result.stages if s["stage"] == stage)
+    worst = max(abs(result.residuals[key]) for key in info["targets"])
+    assert worst < tolerance, {key: result.residuals[key] for key in info["targets"]}
