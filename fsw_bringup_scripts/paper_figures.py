@@ -19,7 +19,16 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from fsw_bringup_scripts.locus_figure import PHUGOID_LIMIT, draw_locus
-from fsw_plant import linearize, linearize_batch, load_aircraft, paper
+from fsw_bringup_scripts.paper_tables import (
+    EFFECTIVENESS_VELOCITIES,
+    attitude_roots,
+    bending_divergence_velocity,
+    designs,
+    flaperon_effectiveness,
+    pickup_loop_roots,
+    sign_change,
+)
+from fsw_plant import linearize, linearize_batch, paper
 from fsw_plant.model import INPUTS, state_names
 from fsw_sas.implementation import (
     output_feedback_gains,
@@ -37,8 +46,6 @@ LOCUS_VELOCITIES = np.linspace(500.0, 2000.0, 151)
 STABILITY_VELOCITIES = np.linspace(500.0, 3000.0, 501)
 #: Grid on which the band of stable velocities around the design point is found, ft/s.
 BAND_VELOCITIES = np.linspace(100.0, 3000.0, 581)
-#: Velocity grid of the flaperon-effectiveness figure, ft/s.
-EFFECTIVENESS_VELOCITIES = np.linspace(100.0, 2000.0, 191)
 #: Scales of Table 4's n_z pickup (the Z_T column of the n_z output) in its sensitivity figure.
 PICKUP_SCALES = np.linspace(0.8, 1.4, 241)
 RIGID = state_names(())
@@ -174,9 +181,7 @@ def claim(figure: str, text: str, holds: bool, evidence: str, reading: str = "")
 
 
 def make_all(out: Path, tables: dict, progress: Callable[[str], object] = print) -> list[dict]:
-    """Write fig01..fig15 into ``out``; return the list of figure claims."""
-    from fsw_bringup_scripts.paper_tables import designs
-
+    """Write fig01..fig15 (and the extra figures) into ``out``; return the figure claims."""
     d = designs()
     rigid_design, rigid = d["rigid"]
     law = output_feedback_law(rigid_design, rigid)
@@ -310,7 +315,7 @@ def make_all(out: Path, tables: dict, progress: Callable[[str], object] = print)
                         f"flexible design unstable from {_v(v11)}; rigid design on the "
                         f"flexible aircraft from {_v(v6)}",
                         reading="the 1000 ft/s gains held (a design per velocity, an LQR, "
-                                "never goes unstable)"))
+                                "could not go unstable)"))
     sp11 = np.sort(b11[kd][np.abs(b11[kd].imag) < 1e-9].real)[:2]
     sp2d = np.sort(b2[kd][np.abs(b2[kd].imag) < 1e-9].real)[:2]
     close = np.max(np.abs(sp11 - sp2d) / np.abs(sp2d))
@@ -352,7 +357,7 @@ def make_all(out: Path, tables: dict, progress: Callable[[str], object] = print)
                                               False), Vb)
     band11 = stable_band(closed_loop_matrices(Vb, True, flex_design.G_x, flex_design.surfaces,
                                               False), Vb)
-    v_rev = reversal_velocity(EFFECTIVENESS_VELOCITIES,
+    v_rev = sign_change(EFFECTIVENESS_VELOCITIES,
                               flaperon_effectiveness(EFFECTIVENESS_VELOCITIES)["lift, torsion"])
     r14 = sharp_gust_response(state_feedback_loop(linearize(1000.0), flap_design), 1000.0)
     peak14 = float(np.max(np.abs(r14.q)))
@@ -370,13 +375,15 @@ def make_all(out: Path, tables: dict, progress: Callable[[str], object] = print)
                         "response alone does not show it",
                         reading="the 1000 ft/s gains held"))
     signs = tables["table4_signs"]
-    expected = {"Z_T": 1, "Z_T_dot": -1}
+    expected = {"Z_T": 1, "Z_T_dot": -1, "rigid u0": 1}
     claims.append(claim("Table 4 (signs)", "Z_T is positive tip-down: in both real modes of the "
-                        "flexible implementation Z_T has the sign of q and Z_T_dot the opposite",
+                        "flexible implementation Z_T has the sign of q and Z_T_dot the opposite; "
+                        "in both rigid modes u0 has the sign of q",
                         all(signs[m] == expected for m in ("fast", "slow")),
                         "signs relative to q: " + "; ".join(
-                            f"{m}: Z_T {signs[m]['Z_T']:+d}, Z_T_dot {signs[m]['Z_T_dot']:+d}"
-                            for m in ("fast", "slow")) + " (paper: +, - in both)"))
+                            f"{m}: Z_T {signs[m]['Z_T']:+d}, Z_T_dot {signs[m]['Z_T_dot']:+d}, "
+                            f"rigid u0 {signs[m]['rigid u0']:+d}"
+                            for m in ("fast", "slow")) + " (paper: +, -, + in both)"))
     t6 = tables["values"]["table6"]
     ordering = t6["canard"][1] > t6["both"][1] and t6["flaperon"][0] > t6["both"][0]
     claims.append(claim("Table 6", "adding the flaperon lowers both surfaces' RMS a little "
@@ -389,51 +396,13 @@ def make_all(out: Path, tables: dict, progress: Callable[[str], object] = print)
     return claims
 
 
-def flaperon_effectiveness(velocities: np.ndarray) -> dict[str, np.ndarray]:
-    """Static flaperon loads of the flexible aircraft over the rigid wing's, per velocity.
-
-    'lift, torsion' is the 6-state model's flaperon lift (torsion quasi-static, bending held);
-    'lift, torsion + bending' and 'moment, torsion + bending' also let the bending mode
-    deflect statically (rigid-body states held at zero). Moments are about the cg.
-    """
-    m, inertia = load_aircraft().mass, load_aircraft().pitch_inertia
-    A, B, _, _ = linearize_batch(velocities, flexible=True)
-    _, Br, _, _ = linearize_batch(velocities, flexible=False)
-    rigid_lift = -Br[:, 1, 0] * m * velocities
-    rigid_moment = Br[:, 3, 0] * inertia
-    z_static = -B[:, 5, 0] / A[:, 5, 4]
-    lift = -B[:, 1, 0] * m * velocities
-    lift_bent = -(B[:, 1, 0] + A[:, 1, 4] * z_static) * m * velocities
-    moment_bent = (B[:, 3, 0] + A[:, 3, 4] * z_static) * inertia
-    return {"lift, torsion": lift / rigid_lift,
-            "lift, torsion + bending": lift_bent / rigid_lift,
-            "moment, torsion + bending": moment_bent / rigid_moment}
-
-
-def bending_divergence_velocity() -> float | None:
-    """Velocity (ft/s) where the bending mode's static stiffness, aerodynamics included
-    (rigid-body states held), reaches zero: the forward-swept wing's wash-in divergence."""
-    V = STABILITY_VELOCITIES
-    return reversal_velocity(V, -linearize_batch(V, flexible=True)[0][:, 5, 4])
-
-
-def reversal_velocity(velocities: np.ndarray, ratio: np.ndarray) -> float | None:
-    """Lowest velocity (ft/s, interpolated) where ``ratio`` changes sign."""
-    idx = np.flatnonzero(np.sign(ratio[1:]) != np.sign(ratio[:-1]))
-    if not len(idx):
-        return None
-    k = idx[0]
-    return float(velocities[k] - ratio[k] * (velocities[k + 1] - velocities[k])
-                 / (ratio[k + 1] - ratio[k]))
-
-
 def flaperon_effectiveness_figure(out: Path) -> None:
     V = EFFECTIVENESS_VELOCITIES
     curves = flaperon_effectiveness(V)
     fig, ax = plt.subplots(figsize=(7.6, 4.6), layout="constrained")
     for name, curve in curves.items():
         ax.plot(V, curve, label=name)
-    v_rev = reversal_velocity(V, curves["lift, torsion"])
+    v_rev = sign_change(V, curves["lift, torsion"])
     if v_rev is not None:
         ax.axvline(v_rev, color="C3", ls=":", lw=1.0,
                    label=f"lift reversal (torsion), {v_rev:.0f} ft/s")
@@ -451,34 +420,6 @@ def flaperon_effectiveness_figure(out: Path) -> None:
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     _save(fig, out, "flaperon_effectiveness")
-
-
-def pickup_loop_roots(scales: np.ndarray, design, rigid) -> np.ndarray:
-    """Roots (len(scales), 6) of Table 4's flexible implementation (the rigid design's output
-    feedback on the flexible aircraft at 1000 ft/s) with the Z_T column of the n_z output
-    (its static elastic pickup, g per unit Z_T) multiplied by each scale."""
-    import control
-
-    law = output_feedback_law(design, rigid)
-    flex = linearize(paper.DESIGN_VELOCITY)
-    roots = []
-    for k in scales:
-        C = flex.C.copy()
-        C[1, 4] *= k
-        plant = control.ss(flex.A, flex.B, C, flex.D, states=list(flex.state_labels),
-                           inputs=list(flex.input_labels), outputs=list(flex.output_labels))
-        roots.append(np.sort_complex(np.linalg.eigvals(output_feedback_loop(plant, law).A)))
-    return np.array(roots)
-
-
-def attitude_roots(roots: np.ndarray) -> np.ndarray:
-    """The two attitude roots (not bending, not phugoid) of each row of ``roots``, sorted by
-    real part: shape (N, 2)."""
-    out = []
-    for row in roots:
-        pick = row[(np.abs(row) > PHUGOID_LIMIT) & (np.abs(row.imag) < 30.0)]
-        out.append(pick[np.argsort(pick.real)])
-    return np.array(out)
 
 
 def pickup_figure(out: Path, design, rigid) -> None:

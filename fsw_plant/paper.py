@@ -1,8 +1,11 @@
-"""The paper's published numbers (Tables 3-6), with the misprint corrections of DESIGN.md.
+"""The paper's published numbers (Tables 3-6), with two misprints corrected (``PRINTED``).
 
 Keys are the ones used by the fit, the report and tables.json. Complex eigenvalues are listed
-by their upper-half-plane member. Table 3's pitch-rate gain is printed -3.144; it is -0.3144
-(DESIGN.md: with -3.144 no physical plant makes the printed gains optimal).
+by their upper-half-plane member. Table 3's pitch-rate gain is printed -3.144; it is -0.3144:
+with -3.144 no plant makes the printed gains optimal, with -0.3144 the implied plant has the
+Table 1 static margin. Table 5's flaperon-only u0 gain is printed -3.84e-1; it is -3.84e-2:
+an exponent misprint (every other u0 gain of Table 5 is of order 1e-2). docs/paper.md gives
+the arithmetic.
 """
 
 from __future__ import annotations
@@ -19,6 +22,16 @@ SHARP_GUST_FT_S = 8.73
 
 STATES = ("u0", "alpha", "theta", "q")
 FLEX_STATES = (*STATES, "Z_T", "Z_T_dot")
+
+#: Values as printed, where the tables below hold a corrected value.
+PRINTED = {"table3.gains.q": -3.144, "table5.flaperon.gains.flaperon.u0": -3.84e-1}
+
+#: Table 4 entries printed with one significant digit: 0.002 stands for 0.0015-0.0025.
+ONE_DIGIT = frozenset({
+    "table4.rigid.eigenvectors.slow.u0", "table4.flexible.eigenvectors.slow.u0",
+    "table4.flexible.eigenvectors.bending.alpha", "table4.flexible.eigenvectors.bending.theta",
+    "table4.flexible.eigenvectors.bending.q",
+})
 
 TABLE3 = {
     "gains": {"u0": 7.00e-3, "alpha": -1.908, "theta": -9.011e-3, "q": -0.3144,
@@ -57,7 +70,7 @@ TABLE5 = {
     },
     "flaperon": {
         "eigenvalues": [complex(-9.89, 59.1), complex(-12.44), complex(-7.24)],
-        "gains": {"flaperon": {"u0": -3.84e-1, "alpha": 5.21, "theta": 9.52e-3, "q": 0.67,
+        "gains": {"flaperon": {"u0": -3.84e-2, "alpha": 5.21, "theta": 9.52e-3, "q": 0.67,
                                "Z_T": -3.63e-4, "Z_T_dot": -2.54e-6, "theta_c": -3.81e-2}},
     },
     "both": {
