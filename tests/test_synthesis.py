@@ -27,7 +27,10 @@ def test_riccati_residual_near_machine_precision(rigid):
     assert riccati_residual(design, rigid) < 1e-12
     flex = linearize(1000.0)
     both = synthesize(flex, gamma=1.0, beta=1.0)
-    assert riccati_residual(both, flex) < 1e-12
+    # 1e-11: the drag-free model's open-loop phugoid is neutral (|Re| < 1e-3 1/s), which
+    # conditions the two-surface Riccati equation worse than the old drag model did (relative
+    # residual 1.1e-12 now, 5.5e-14 with drag); still ~1e4 machine epsilons.
+    assert riccati_residual(both, flex) < 1e-11
 
 
 def test_state_gains_do_not_depend_on_tau_n(rigid):
