@@ -107,7 +107,7 @@ FIXED_REASONS = {
     "wing_elastic_axis": "the wing's elastic (and mass) axis at its quarter chord, the "
                          "aerodynamic centre: the paper's 6-state model has no twist under "
                          "the wing's own angle-of-attack loads; only the flaperon's moment "
-                         "twists it. Freed, the fit puts it at 0.25 c within 0.01 c",
+                         "twists it. Freed, the fit puts it at 0.2499 c",
     "structural_damping_ratio": "2 % of critical, a usual value; the paper gives none",
     "pilot_station": "about 24 ft ahead of the cg; it only enters n_z and no target of the "
                      "paper fixes it",
