@@ -1,11 +1,12 @@
 """Velocity root-locus figures: named branches, Table 2's velocities marked, upper half plane.
 
-Each branch is tracked through velocity (fsw_sas.locus) and named by the mode label its
-eigenvectors carry most often (fsw_sas.eigen: short period, pitch divergence, bending, ...);
-branches of the same name share one colour and one legend entry. Only the upper half plane
-is drawn, so a conjugate pair appears (and is labelled) once. Table 2's velocities are
-marked with one marker shape each (L 500, D 1000, O 1400, H 2000 ft/s), explained in the
-legend, which sits outside the axes so that no label covers a branch.
+Each branch is tracked through velocity (fsw_sas.locus) and named by the mode label
+(fsw_sas.eigen: short period, pitch divergence, bending, ...) of its root at the design
+velocity, 1000 ft/s (the label its eigenvectors carry most often when the locus does not
+reach 1000 ft/s); branches of the same name share one colour and one legend entry. Only the
+upper half plane is drawn, so a conjugate pair appears (and is labelled) once. Table 2's
+velocities are marked with one marker shape each (L 500, D 1000, O 1400, H 2000 ft/s),
+explained in the legend, which sits outside the axes so that no label covers a branch.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from fsw_plant.model import coefficients, linearize_batch
-from fsw_plant.paper import VELOCITY_LABELS
+from fsw_plant.paper import DESIGN_VELOCITY, VELOCITY_LABELS
 from fsw_sas.eigen import label_modes
 from fsw_sas.locus import track_order
 
@@ -29,13 +30,17 @@ COLOURS = {"short period": "C0", "pitch divergence": "C3", "bending": "C1", "tor
 PHUGOID_LIMIT = 0.5
 
 
-def labelled_branches(A: np.ndarray, states: tuple[str, ...]) -> tuple[np.ndarray, list[str]]:
-    """Tracked branches (N, n) of stacked A and each branch's most frequent mode label."""
+def labelled_branches(A: np.ndarray, states: tuple[str, ...],
+                      at: int | None = None) -> tuple[np.ndarray, list[str]]:
+    """Tracked branches (N, n) of stacked A and each branch's mode label: its label at grid
+    point ``at``, or its most frequent label when ``at`` is None."""
     lam, vec = np.linalg.eig(A)
     labels = label_modes(lam, vec, states)
     order = track_order(lam)
     lam = np.take_along_axis(lam, order, axis=1)
     labels = np.take_along_axis(labels, order, axis=1)
+    if at is not None:
+        return lam, [str(name) for name in labels[at]]
     names = []
     for column in labels.T:
         values, counts = np.unique(column, return_counts=True)
@@ -44,13 +49,14 @@ def labelled_branches(A: np.ndarray, states: tuple[str, ...]) -> tuple[np.ndarra
 
 
 def draw_locus(ax: Axes, velocities: np.ndarray, A: np.ndarray,
-               states: tuple[str, ...]) -> np.ndarray:
+               states: tuple[str, ...]) -> tuple[np.ndarray, list[str]]:
     """Draw the locus of stacked A (N, n, n) over ``velocities`` ft/s on ``ax``.
 
-    Returns the drawn branches (N, k), phugoid left out as in the paper.
+    Returns the drawn branches (N, k), phugoid left out as in the paper, and their names.
     """
     v = np.asarray(velocities, dtype=float)
-    lam, names = labelled_branches(A, states)
+    at = int(np.argmin(np.abs(v - DESIGN_VELOCITY))) if v[0] <= DESIGN_VELOCITY <= v[-1] else None
+    lam, names = labelled_branches(A, states, at)
     shown = [j for j, name in enumerate(names)
              if name != "phugoid" and np.max(np.abs(lam[:, j])) > PHUGOID_LIMIT]
     tol = 1e-9 * np.maximum(np.abs(lam), 1.0)
@@ -76,7 +82,7 @@ def draw_locus(ax: Axes, velocities: np.ndarray, A: np.ndarray,
     ax.grid(True, lw=0.4, alpha=0.5)
     ax.legend(title="branches; Table 2 velocities", fontsize=8, title_fontsize=8,
               loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
-    return lam[:, shown]
+    return lam[:, shown], [names[j] for j in shown]
 
 
 def open_loop_locus_figure(v_from: float, v_to: float, points: int, *,

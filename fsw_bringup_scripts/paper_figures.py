@@ -101,12 +101,13 @@ def _save(fig, out: Path, name: str) -> None:
 
 
 def locus_figure(out: Path, number: int, A: np.ndarray, states: tuple[str, ...],
-                 title: str) -> np.ndarray:
+                 title: str) -> tuple[np.ndarray, list[str]]:
+    """Draw and save Fig. ``number``; returns its branches and their names."""
     fig, ax = plt.subplots(figsize=(8.4, 4.8), layout="constrained")
-    branches = draw_locus(ax, LOCUS_VELOCITIES, A, states)
+    drawn = draw_locus(ax, LOCUS_VELOCITIES, A, states)
     ax.set_title(f"Fig. {number}: {title}", fontsize=10)
     _save(fig, out, f"fig{number:02d}")
-    return branches
+    return drawn
 
 
 def redesigned_matrices(velocities: np.ndarray, flexible: bool, gamma: float = 0.0,
@@ -210,8 +211,8 @@ def make_all(out: Path, tables: dict, progress: Callable[[str], object] = print)
     A2b = redesigned_matrices(V, False)
     A3 = closed_loop_matrices(V, False, law.G_y, law.surfaces, True)
     fig, axes = plt.subplots(1, 2, figsize=(13.0, 4.8), layout="constrained")
-    b2 = draw_locus(axes[0], V, A2, RIGID)
-    b2b = draw_locus(axes[1], V, A2b, RIGID)
+    b2, _ = draw_locus(axes[0], V, A2, RIGID)
+    b2b, _ = draw_locus(axes[1], V, A2b, RIGID)
     axes[0].set_title("Fig. 2 (A): Table 3 gains held, state feedback", fontsize=10)
     axes[1].set_title("Fig. 2 (B): a design per velocity (rho = 25), state feedback",
                       fontsize=10)
@@ -250,7 +251,9 @@ def make_all(out: Path, tables: dict, progress: Callable[[str], object] = print)
 
     # Fig. 6: rigid design on the flexible aircraft; stability boundaries vs Fig. 3.
     A6 = closed_loop_matrices(V, True, law.G_y, law.surfaces, True)
-    locus_figure(out, 6, A6, FLEX, "rigid design, output feedback on the flexible aircraft")
+    b6, names6 = locus_figure(out, 6, A6, FLEX,
+                              "rigid design, output feedback on the flexible aircraft")
+    unstable6 = sorted({names6[j] for j in np.flatnonzero(b6[-1].real > 0)})
     Vs = STABILITY_VELOCITIES
     v3 = instability_velocity(closed_loop_matrices(Vs, False, law.G_y, law.surfaces, True), Vs)
     v6 = instability_velocity(closed_loop_matrices(Vs, True, law.G_y, law.surfaces, True), Vs)
@@ -258,7 +261,10 @@ def make_all(out: Path, tables: dict, progress: Callable[[str], object] = print)
                         "goes unstable at a lower velocity than on the rigid aircraft",
                         v6 is not None and (v3 is None or v6 < v3),
                         f"flexible: unstable from {_v(v6)}; rigid: {_v(v3)} "
-                        f"(searched {Vs[0]:.0f}-{Vs[-1]:.0f} ft/s)",
+                        f"(searched {Vs[0]:.0f}-{Vs[-1]:.0f} ft/s). The branch unstable at "
+                        f"{V[-1]:.0f} ft/s is the {', '.join(unstable6) or 'none'} branch (the "
+                        "one through that root at 1000 ft/s); the paper's text has the "
+                        "'rigid-body' branch go unstable here",
                         reading="the 1000 ft/s gains held (output feedback)"))
 
     # Figs. 7-10: modal observability and controllability of the open-loop flexible aircraft.
@@ -306,7 +312,7 @@ def make_all(out: Path, tables: dict, progress: Callable[[str], object] = print)
     # Figs. 11-15: flexible designs (state feedback on the flexible aircraft).
     flex_design, _ = d["canard"]
     A11 = closed_loop_matrices(V, True, flex_design.G_x, flex_design.surfaces, False)
-    b11 = locus_figure(out, 11, A11, FLEX, "flexible canard design")
+    b11, _ = locus_figure(out, 11, A11, FLEX, "flexible canard design")
     v11 = instability_velocity(closed_loop_matrices(Vs, True, flex_design.G_x,
                                                     flex_design.surfaces, False), Vs)
     claims.append(claim("Fig. 11 vs 6", "the flexible design stays stable to a higher "
