@@ -46,7 +46,7 @@ built at once by broadcasting over a velocity array: ``linearize_batch``.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import control
 import numpy as np
@@ -109,6 +109,33 @@ class Coefficients:
             return ()
         return tuple(m for m in self.modes.names if m not in self.static_modes)
 
+    @cached_property
+    def structure(self) -> _Structure:
+        """Velocity-independent index sets and structural matrices (computed once)."""
+        modal = self.modes
+        n_dyn = len(self.mode_names)
+        n_all = 0 if modal is None else len(modal.names)
+        n_x = 4 + 2 * n_dyn
+        coord = _coordinates(n_dyn, n_all)
+        dyn = np.arange(n_dyn)
+        stiffness = modal.stiffness if n_all else np.zeros((0, 0))
+        trim_structure = np.zeros((2 + n_all, 2 + n_all))
+        trim_structure[2:, 2:] = stiffness
+        structural = np.zeros((n_dyn, n_x))
+        structural[:, 4 + 2 * dyn] = -stiffness[np.ix_(dyn, dyn)]
+        structural[:, 5 + 2 * dyn] = -modal.damping[np.ix_(dyn, dyn)] if n_dyn else 0.0
+        static = np.arange(n_dyn, n_all)
+        return _Structure(
+            n_dynamic=n_dyn, n_states=n_x, coordinates=coord,
+            trim_per_q=np.hstack([self.force_x0[:, [1]], self.force_u0[:, [_CANARD]],
+                                  self.force_x0[:, coord]]),
+            trim_structure=trim_structure,
+            mass_inverse=np.linalg.inv(modal.mass[np.ix_(dyn, dyn)]) if n_dyn
+            else np.zeros((0, 0)),
+            structural=structural,
+            static_stiffness=stiffness[np.ix_(static, static)],
+        )
+
     @property
     def states(self) -> tuple[str, ...]:
         return state_names(self.mode_names)
@@ -116,6 +143,20 @@ class Coefficients:
     @property
     def outputs(self) -> tuple[str, ...]:
         return output_names(self.mode_names)
+
+
+@dataclass(frozen=True)
+class _Structure:
+    """Index sets and structural matrices of a Coefficients (see Coefficients.structure)."""
+
+    n_dynamic: int
+    n_states: int
+    coordinates: np.ndarray      # extended-state column of every mode's coordinate
+    trim_per_q: np.ndarray       # trim equations per unit dynamic pressure
+    trim_structure: np.ndarray   # their elastic restoring part
+    mass_inverse: np.ndarray     # inverse generalized mass of the dynamic modes
+    structural: np.ndarray       # -K, -C of the dynamic modes on the state
+    static_stiffness: np.ndarray  # K of the quasi-static modes
 
 
 def build_coefficients(
@@ -198,23 +239,20 @@ def trim(coef: Coefficients, velocity) -> Trim:
     """Level-flight trim at every velocity in ``velocity`` (ft/s): lift = weight, zero
     pitching moment, static elastic equilibrium, flaperon undeflected (first order in alpha0).
     """
-    U = _velocities(velocity)
-    modal = coef.modes
+    return _trim(coef, _velocities(velocity))
+
+
+def _trim(coef: Coefficients, U: np.ndarray) -> Trim:
+    st = coef.structure
     qbar = 0.5 * RHO_SEA_LEVEL * U**2
-    n_all = 0 if modal is None else len(modal.names)
-    coord = _coordinates(len(coef.mode_names), n_all)
     # Unknowns (alpha0, canard0, eta0); rows (lift, moment, generalized forces).
-    per_q = np.hstack([coef.force_x0[:, [1]], coef.force_u0[:, [_CANARD]],
-                       coef.force_x0[:, coord]])
-    system = qbar[:, None, None] * per_q
-    stiffness = modal.stiffness if n_all else np.zeros((0, 0))
-    system[:, 2:, 2:] -= stiffness
-    rhs = np.zeros((len(U), 2 + n_all, 1))
+    system = qbar[:, None, None] * st.trim_per_q - st.trim_structure
+    rhs = np.zeros((len(U), system.shape[1], 1))
     rhs[:, 0] = coef.aircraft.mass * G
     sol = np.linalg.solve(system, rhs)[..., 0]
     eta0 = sol[:, 2:]
     return Trim(alpha=sol[:, 0], canard=sol[:, 1], elastic=eta0,
-                generalized_load=eta0 @ stiffness.T)
+                generalized_load=eta0 @ st.trim_structure[2:, 2:].T)
 
 
 def batch_matrices(coef: Coefficients, velocity) -> tuple[np.ndarray, ...]:
@@ -223,14 +261,13 @@ def batch_matrices(coef: Coefficients, velocity) -> tuple[np.ndarray, ...]:
     Returns arrays of shape (N, n, n), (N, n, 3), (N, p, n), (N, p, 3).
     """
     U = _velocities(velocity)
-    ac, modal = coef.aircraft, coef.modes
-    n_dyn = len(coef.mode_names)
-    n_x = 4 + 2 * n_dyn
+    ac, st = coef.aircraft, coef.structure
+    n_dyn, n_x = st.n_dynamic, st.n_states
     N = len(U)
     m, inertia = ac.mass, ac.pitch_inertia
     qbar = 0.5 * RHO_SEA_LEVEL * U**2
     u_inv = (1.0 / U)[:, None, None]
-    tr = trim(coef, U)
+    tr = _trim(coef, U)
     sin_a0, cos_a0 = np.sin(tr.alpha), np.cos(tr.alpha)
     # Loads per extended state: element angles of attack times q S a, then the trim loads
     # scaled by 2 dV/V = 2 (u0 + sin(alpha0) alpha).
@@ -257,15 +294,10 @@ def batch_matrices(coef: Coefficients, velocity) -> tuple[np.ndarray, ...]:
     A[:, 3] = moment_x / inertia
     B[:, 3] = moment_u / inertia
     if n_dyn:
-        dyn = np.arange(n_dyn)
-        minv = np.linalg.inv(modal.mass[np.ix_(dyn, dyn)])
-        ic = 4 + 2 * dyn
+        ic = 4 + 2 * np.arange(n_dyn)
         A[:, ic, ic + 1] = 1.0
-        structural = np.zeros((n_dyn, n_x))
-        structural[:, ic] = -modal.stiffness[np.ix_(dyn, dyn)]
-        structural[:, ic + 1] = -modal.damping[np.ix_(dyn, dyn)]
-        A[:, ic + 1] = np.einsum("ij,njk->nik", minv, gen_x + structural)
-        B[:, ic + 1] = np.einsum("ij,njk->nik", minv, gen_u)
+        A[:, ic + 1] = np.einsum("ij,njk->nik", st.mass_inverse, gen_x + st.structural)
+        B[:, ic + 1] = np.einsum("ij,njk->nik", st.mass_inverse, gen_u)
 
     C, D = _outputs(coef, U, A, B)
     return A, B, C, D
@@ -280,18 +312,16 @@ def _condense_static(coef: Coefficients, Fx: np.ndarray, Fu: np.ndarray
     the returned loads on (lift, moment, dynamic modes' generalized forces) are
     F[:, :n_x] + F[:, static] S_x and F_u + F[:, static] S_u.
     """
-    n_dyn = len(coef.mode_names)
-    n_x = 4 + 2 * n_dyn
-    rows = np.arange(2 + n_dyn)
-    static = np.arange(n_x, Fx.shape[2])
-    if not len(static):
-        return Fx[:, rows], Fu[:, rows]
-    rows_s = 2 + n_dyn + np.arange(len(static))
-    lhs = coef.modes.stiffness[np.ix_(rows_s - 2, rows_s - 2)] - Fx[:, rows_s][:, :, static]
-    s_x = np.linalg.solve(lhs, Fx[:, rows_s, :n_x])
-    s_u = np.linalg.solve(lhs, Fu[:, rows_s])
-    coupling = Fx[:, rows][:, :, static]
-    return Fx[:, rows, :n_x] + coupling @ s_x, Fu[:, rows] + coupling @ s_u
+    st = coef.structure
+    n_dyn, n_x = st.n_dynamic, st.n_states
+    n_dr = 2 + n_dyn
+    if Fx.shape[2] == n_x:
+        return Fx[:, :n_dr], Fu[:, :n_dr]
+    lhs = st.static_stiffness - Fx[:, n_dr:, n_x:]
+    coupling = Fx[:, :n_dr, n_x:]
+    s_xu = np.linalg.solve(lhs, np.concatenate([Fx[:, n_dr:, :n_x], Fu[:, n_dr:]], axis=2))
+    return (Fx[:, :n_dr, :n_x] + coupling @ s_xu[:, :, :n_x],
+            Fu[:, :n_dr] + coupling @ s_xu[:, :, n_x:])
 
 
 def _outputs(coef: Coefficients, U: np.ndarray, A: np.ndarray, B: np.ndarray):
