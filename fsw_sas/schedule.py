@@ -17,7 +17,14 @@ from pathlib import Path
 
 import numpy as np
 
-from fsw_plant.model import MEASUREMENTS, SURFACES, linearize, linearize_batch, output_names
+from fsw_plant.model import (
+    MEASUREMENTS,
+    SURFACES,
+    linearize,
+    linearize_batch,
+    output_names,
+    state_names,
+)
 from fsw_plant.parameters import load_parameters
 from fsw_sas.implementation import OutputFeedbackLaw, output_feedback_law, output_gains
 from fsw_sas.riccati import RiccatiError, care_batch
@@ -26,6 +33,7 @@ from fsw_sas.synthesis import (
     augmented_problem,
     check_scalars,
     cost_surfaces,
+    elastic_cost,
     synthesize,
 )
 
@@ -42,7 +50,9 @@ class GainSchedule:
     """Output-feedback gains G_y (N, m, p) and G_thetac (N, m) at ``velocities`` (ft/s).
 
     Gains use the paper's sign, u = G_y y + G_thetac theta_c (rad of surface per unit of
-    output; theta_c in rad/s). ``flexible`` says which model the designs were made on.
+    output; theta_c in rad/s). ``flexible`` says which model the designs were made on;
+    ``z_t_dot_weight`` and ``z_t_weight`` are the elastic weights of the cost
+    (fsw_sas.synthesis; 0 = the paper's cost).
     """
 
     velocities: np.ndarray
@@ -55,6 +65,8 @@ class GainSchedule:
     beta: float
     tau_n: float
     flexible: bool = False
+    z_t_dot_weight: float = 0.0
+    z_t_weight: float = 0.0
 
     def law(self, velocity: float) -> OutputFeedbackLaw:
         """The law at ``velocity`` ft/s, linearly interpolated between grid points."""
@@ -76,6 +88,7 @@ class GainSchedule:
             "surfaces": list(self.surfaces), "outputs": list(self.outputs),
             "rho": self.rho, "gamma": self.gamma, "beta": self.beta, "tau_n": self.tau_n,
             "flexible": self.flexible,
+            "z_t_dot_weight": self.z_t_dot_weight, "z_t_weight": self.z_t_weight,
             "G_y": self.G_y.tolist(), "G_thetac": self.G_thetac.tolist(),
         }
         Path(path).write_text(json.dumps(doc, indent=1) + "\n")
@@ -122,6 +135,12 @@ class GainSchedule:
                 raise ScheduleFileError(f"{path}: field {name!r} must be "
                                         f"{'> 0' if name in ('rho', 'tau_n') else '>= 0'}, "
                                         f"got {value!r}")
+        for name in ("z_t_dot_weight", "z_t_weight"):
+            # Optional: files written before the elastic weights existed have none (0).
+            value = reader.number(name) if name in doc else 0.0
+            if value < 0.0:
+                raise ScheduleFileError(f"{path}: field {name!r} must be >= 0, got {value!r}")
+            weights[name] = value
         return cls(velocities=v, G_y=G_y, G_thetac=G_c, surfaces=surfaces, outputs=outputs,
                    flexible=flexible, **weights)
 
@@ -178,13 +197,15 @@ def _grid(velocities) -> np.ndarray:
 
 
 def synthesize_schedule(velocities, *, rho: float = 25.0, gamma: float = 0.0, beta: float = 1.0,
-                        tau_n: float | None = None, flexible: bool = False) -> GainSchedule:
+                        tau_n: float | None = None, flexible: bool = False,
+                        z_t_dot_weight: float = 0.0, z_t_weight: float = 0.0) -> GainSchedule:
     """Designs and their output-feedback laws (Eq. 8) at every velocity (ft/s), all at once.
 
     ``flexible=False``: rigid model, outputs (u0, n_z, theta, q). ``flexible=True``: the
     flexible model with the first bending mode, outputs FLEXIBLE_OUTPUTS. ``tau_n`` None: the
-    fitted stick time constant. Raises SynthesisError if some grid point has no stabilizing
-    design.
+    fitted stick time constant. ``z_t_dot_weight``, ``z_t_weight``: elastic weights of the
+    cost (fsw_sas.synthesis; flexible model only; 0 = the paper's designs). Raises
+    SynthesisError if some grid point has no stabilizing design.
     """
     v = _grid(velocities)
     if tau_n is None:
@@ -192,12 +213,14 @@ def synthesize_schedule(velocities, *, rho: float = 25.0, gamma: float = 0.0, be
     check_scalars(rho, tau_n)
     surfaces = cost_surfaces(gamma, beta)
     # The model's outputs are exactly MEASUREMENTS (rigid) or FLEXIBLE_OUTPUTS (flexible).
-    A, B, C, D = linearize_batch(v, flexible=flexible)
     outputs = FLEXIBLE_OUTPUTS if flexible else MEASUREMENTS
+    elastic = elastic_cost(state_names(("bending",) if flexible else ()), z_t_dot_weight,
+                           z_t_weight)
+    A, B, C, D = linearize_batch(v, flexible=flexible)
     cols = [SURFACES.index(s) for s in surfaces]
     weights = np.array([gamma if s == "flaperon" else beta for s in surfaces])
     A_aug, B_aug, Q, R = augmented_problem(A, B[:, :, cols], MEASUREMENTS.index("q"), tau_n,
-                                           weights, rho)
+                                           weights, rho, elastic)
     try:
         X = care_batch(A_aug, B_aug, Q, R)
     except RiccatiError as err:
@@ -207,12 +230,14 @@ def synthesize_schedule(velocities, *, rho: float = 25.0, gamma: float = 0.0, be
     G_y, G_c = output_gains(G[:, :, :n], G[:, :, n], C, D[:, :, cols])
     return GainSchedule(velocities=v, G_y=G_y, G_thetac=G_c, surfaces=surfaces,
                         outputs=outputs, rho=rho, gamma=gamma, beta=beta, tau_n=tau_n,
-                        flexible=flexible)
+                        flexible=flexible, z_t_dot_weight=z_t_dot_weight,
+                        z_t_weight=z_t_weight)
 
 
 def synthesize_schedule_scipy(velocities, *, rho: float = 25.0, gamma: float = 0.0,
                               beta: float = 1.0, tau_n: float | None = None,
-                              flexible: bool = False) -> GainSchedule:
+                              flexible: bool = False, z_t_dot_weight: float = 0.0,
+                              z_t_weight: float = 0.0) -> GainSchedule:
     """The same schedule as ``synthesize_schedule``, one velocity at a time (reference)."""
     v = _grid(velocities)
     if tau_n is None:
@@ -222,9 +247,11 @@ def synthesize_schedule_scipy(velocities, *, rho: float = 25.0, gamma: float = 0
     for velocity in v:
         plant = linearize(float(velocity), flexible=flexible)
         design = synthesize(plant, rho=rho, gamma=gamma, beta=beta, tau_n=tau_n,
-                            velocity=float(velocity))
+                            velocity=float(velocity), z_t_dot_weight=z_t_dot_weight,
+                            z_t_weight=z_t_weight)
         laws.append(output_feedback_law(design, plant, outputs))
     return GainSchedule(
         velocities=v, G_y=np.array([law.G_y for law in laws]),
         G_thetac=np.array([law.G_thetac for law in laws]), surfaces=laws[0].surfaces,
-        outputs=outputs, rho=rho, gamma=gamma, beta=beta, tau_n=tau_n, flexible=flexible)
+        outputs=outputs, rho=rho, gamma=gamma, beta=beta, tau_n=tau_n, flexible=flexible,
+        z_t_dot_weight=z_t_dot_weight, z_t_weight=z_t_weight)

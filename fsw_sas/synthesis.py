@@ -4,10 +4,13 @@ The plant is augmented with the pilot stick, a stable first-order Gauss-Markov p
 ``d(delta_s)/dt = -delta_s / tau_n + v`` (the paper's Eq. 3 prints +1/tau_n: a misprint;
 see DESIGN.md), whose value is the commanded pitch rate theta_c_dot. The cost is
 
-    J = E[(q - q_c)^2 + rho (gamma delta_a^2 + beta delta_c^2)]
+    J = E[(q - q_c)^2 + w_d Z_T_dot^2 + w_z Z_T^2 + rho (gamma delta_a^2 + beta delta_c^2)]
 
-and its minimizer is u = G_x x + G_thetac delta_s (the paper's sign, u = +G x; python-control
-returns K for u = -K x, so G = -K). A surface whose weight is zero is not used at all: the
+(the elastic weights w_d = ``z_t_dot_weight``, (rad/s)^2 per (1/s)^2, and w_z =
+``z_t_weight``, (rad/s)^2 per unit of Z_T, are the paper's closing suggestion; both default
+to 0, the paper's Eq. 4, and a zero weight adds nothing to the cost). Its minimizer is
+u = G_x x + G_thetac delta_s (the paper's sign, u = +G x; python-control returns K for
+u = -K x, so G = -K). A surface whose weight is zero is not used at all: the
 input set is reduced rather than given a tiny weight.
 """
 
@@ -22,6 +25,8 @@ import scipy.linalg
 from fsw_plant.parameters import load_parameters
 
 STICK_STATE = "theta_c"
+#: The elastic states an elastic weight of the cost acts on, by keyword.
+ELASTIC_WEIGHT_STATES = {"z_t_dot_weight": "Z_T_dot", "z_t_weight": "Z_T"}
 
 
 class SynthesisError(ValueError):
@@ -47,6 +52,8 @@ class Design:
     velocity: float | None
     riccati: np.ndarray
     closed_loop_eigenvalues: np.ndarray
+    z_t_dot_weight: float = 0.0
+    z_t_weight: float = 0.0
 
     @property
     def gains(self) -> np.ndarray:
@@ -72,11 +79,33 @@ def cost_surfaces(gamma: float, beta: float) -> tuple[str, ...]:
     return surfaces
 
 
+def elastic_cost(states: tuple[str, ...], z_t_dot_weight: float = 0.0,
+                 z_t_weight: float = 0.0) -> tuple[tuple[int, float], ...]:
+    """(state index, weight) of the positive elastic weights of the cost (see the module doc).
+
+    Raises SynthesisError for a negative or non-finite weight, or a positive one on a plant
+    without that state (the rigid model has no Z_T).
+    """
+    out = []
+    for key, value in (("z_t_dot_weight", z_t_dot_weight), ("z_t_weight", z_t_weight)):
+        if not np.isfinite(value) or value < 0.0:
+            raise SynthesisError(f"{key} must be finite and >= 0, got {value!r}")
+        state = ELASTIC_WEIGHT_STATES[key]
+        if value > 0.0:
+            if state not in states:
+                raise SynthesisError(f"{key} > 0 needs a plant with the state {state!r} "
+                                     "(the flexible model)")
+            out.append((states.index(state), float(value)))
+    return tuple(out)
+
+
 def augmented_problem(A: np.ndarray, B: np.ndarray, q_index: int, tau_n: float,
-                      weights: np.ndarray, rho: float):
+                      weights: np.ndarray, rho: float,
+                      state_weights: tuple[tuple[int, float], ...] = ()):
     """(A_aug, B_aug, Q, R) of the stick-augmented regulator; arrays may be stacked (..., n, n).
 
-    ``B`` holds only the used surfaces' columns; ``weights`` their gamma/beta.
+    ``B`` holds only the used surfaces' columns; ``weights`` their gamma/beta;
+    ``state_weights`` the (state index, weight) pairs of ``elastic_cost`` added to Q's diagonal.
     """
     n = A.shape[-1]
     m = B.shape[-1]
@@ -90,6 +119,8 @@ def augmented_problem(A: np.ndarray, B: np.ndarray, q_index: int, tau_n: float,
     e[q_index] = 1.0
     e[n] = -1.0
     Q = np.outer(e, e)
+    for index, weight in state_weights:
+        Q[index, index] += weight
     R = rho * np.diag(weights)
     return A_aug, B_aug, Q, R
 
@@ -110,12 +141,14 @@ def synthesize(
     beta: float = 1.0,
     tau_n: float | None = None,
     velocity: float | None = None,
+    z_t_dot_weight: float = 0.0,
+    z_t_weight: float = 0.0,
 ) -> Design:
     """Stochastic-regulator gains for ``plant`` (a named StateSpace from fsw_plant.linearize).
 
     Defaults are the paper's canard-only design (gamma = 0, beta = 1, rho = 25) with the
-    fitted stick time constant (``stick_time_constant`` of the model parameters).
-    Raises SynthesisError if the Riccati equation has no stabilizing solution.
+    fitted stick time constant (``stick_time_constant`` of the model parameters) and no
+    elastic weight. Raises SynthesisError if the Riccati equation has no stabilizing solution.
     """
     if tau_n is None:
         tau_n = load_parameters().stick_time_constant
@@ -124,10 +157,11 @@ def synthesize(
     states = tuple(plant.state_labels)
     if "q" not in states:
         raise SynthesisError("plant has no state named 'q'")
+    elastic = elastic_cost(states, z_t_dot_weight, z_t_weight)
     cols = [plant.input_labels.index(s) for s in surfaces]
     weights = np.array([gamma if s == "flaperon" else beta for s in surfaces])
     A_aug, B_aug, Q, R = augmented_problem(plant.A, plant.B[:, cols], states.index("q"),
-                                           tau_n, weights, rho)
+                                           tau_n, weights, rho, elastic)
     try:
         P = scipy.linalg.solve_continuous_are(A_aug, B_aug, Q, R)
     except (np.linalg.LinAlgError, ValueError) as err:
@@ -140,7 +174,8 @@ def synthesize(
         raise SynthesisError("Riccati solution does not stabilize the plant")
     return Design(G_x=G[:, :n], G_thetac=G[:, n], surfaces=surfaces, states=states, rho=rho,
                   gamma=gamma, beta=beta, tau_n=tau_n, velocity=velocity, riccati=P,
-                  closed_loop_eigenvalues=closed)
+                  closed_loop_eigenvalues=closed, z_t_dot_weight=z_t_dot_weight,
+                  z_t_weight=z_t_weight)
 
 
 def riccati_residual(design: Design, plant: control.StateSpace) -> float:
@@ -148,8 +183,9 @@ def riccati_residual(design: Design, plant: control.StateSpace) -> float:
     cols = [plant.input_labels.index(s) for s in design.surfaces]
     weights = np.array([design.gamma if s == "flaperon" else design.beta
                         for s in design.surfaces])
+    elastic = elastic_cost(design.states, design.z_t_dot_weight, design.z_t_weight)
     A, B, Q, R = augmented_problem(plant.A, plant.B[:, cols], design.states.index("q"),
-                                   design.tau_n, weights, design.rho)
+                                   design.tau_n, weights, design.rho, elastic)
     P = design.riccati
     res = A.T @ P + P @ A - P @ B @ np.linalg.solve(R, B.T @ P) + Q
     scale = np.linalg.norm(A.T @ P) + np.linalg.norm(Q)
