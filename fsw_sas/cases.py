@@ -174,10 +174,13 @@ def law_arrays(case: DesignCase, velocities, design_velocity: float | None = DES
 
 
 def loop_arrays(case: DesignCase, velocities, design_velocity: float | None = DESIGN_VELOCITY,
-                schedule_grid=None) -> LoopArrays:
-    """The case flown at ``velocities`` ft/s (see ``law_arrays`` for the gains)."""
+                schedule_grid=None, law: tuple[np.ndarray, ...] | None = None) -> LoopArrays:
+    """The case flown at ``velocities`` ft/s (see ``law_arrays`` for the gains; ``law``: the
+    (G_y, G_thetac, D_m) of ``law_arrays`` already computed, for one velocity or each)."""
     v = np.atleast_1d(np.asarray(velocities, dtype=float))
-    G_y, G_c, D_m = law_arrays(case, v, design_velocity, schedule_grid)
+    if law is None:
+        law = law_arrays(case, v, design_velocity, schedule_grid)
+    G_y, G_c, D_m = (np.broadcast_to(x, (len(v), *np.shape(x)[1:])) for x in law)
     A, B, C, D = linearize_batch(v, flexible=case.plant_flexible)
     outputs = (*MEASUREMENTS, *case.plant_states[len(MEASUREMENTS):])
     rows = [outputs.index(y) for y in case.outputs]

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fsw_plant.model import linearize_batch, state_names
-from fsw_sas.cases import DesignCase, loop_arrays
+from fsw_sas.cases import DesignCase, law_arrays, loop_arrays
 from fsw_sas.eigen import group_shares
 from fsw_sas.margins import Sampling, sampled_closed_loop
 
@@ -127,7 +127,7 @@ def _crossing_root(roots: Roots, states: tuple[str, ...], velocity: float, gaine
     side = distance > 0.0 if gained else distance <= 0.0
     candidates = np.flatnonzero(side)
     i = candidates[int(np.argmin(np.abs(distance[candidates])))]
-    s = complex(np.log(lam[i]) / dt if discrete else lam[i])
+    s = np.log(complex(lam[i])) / dt if discrete else complex(lam[i])
     mode, shares = classify(s, vec[:len(states), i], states, np.pi / dt if discrete else None)
     return s, mode, shares
 
@@ -185,8 +185,10 @@ def open_loop_changes(flexible: bool = True, search=SEARCH_RANGE) -> list[Bounda
 def case_roots(case: DesignCase, design_velocity: float, dt: float | None = None) -> Roots:
     """Roots of ``case``'s loops with gains fixed at ``design_velocity`` ft/s, continuous or
     the graph's sampled loop at ``dt`` s, as a function of velocity (for the functions above)."""
+    law = law_arrays(case, [design_velocity], design_velocity)
+
     def roots(v):
-        arrays = loop_arrays(case, v, design_velocity)
+        arrays = loop_arrays(case, v, law=law)
         if dt is None:
             return np.linalg.eig(arrays.closed_loop)
         K_y, K_u = arrays.sampled_gains
