@@ -1,0 +1,276 @@
+"""Margins at the actuator inputs (fsw_sas.margins, fsw_sas.cases): real designs, references
+computed independently (python-control with slycot, dense scans, closed-loop eigenvalues)."""
+
+from __future__ import annotations
+
+import math
+
+import control
+import numpy as np
+import pytest
+import scipy.optimize
+from slycot import ab13md
+
+from fsw_plant import linearize
+from fsw_plant.discrete import discretize
+from fsw_sas.cases import CASES, arrays_margins, case_margins, loop_arrays
+from fsw_sas.implementation import output_gains
+from fsw_sas.margins import (
+    REQUIRED_DISK_MARGIN,
+    Sampling,
+    disk_gain_phase,
+    frequency_response,
+    loop_margins,
+    mu_upper,
+    sampled_closed_loop,
+)
+from fsw_sas.sampled_data import discrete_law, simulate
+from fsw_sas.synthesis import synthesize
+
+MATCHED = ("rigid/rigid", "canard", "flaperon", "both")
+
+
+@pytest.fixture(scope="module")
+def design_point():
+    return {name: loop_arrays(CASES[name], [1000.0]) for name in CASES}
+
+
+def _state_feedback(a, **kw):
+    n, m = a.A.shape[1], a.B.shape[2]
+    return loop_margins(a.A, a.B, np.eye(n)[None], np.zeros((1, n, m)), a.state_gains,
+                        surfaces=a.case.surfaces, feedthrough=np.zeros((1, n, m)), **kw)
+
+
+@pytest.mark.parametrize("name", MATCHED)
+def test_state_feedback_lqr_keeps_its_guaranteed_margins(design_point, name):
+    a = design_point[name]
+    m = _state_feedback(a)
+    # The guarantees, from Kalman's inequality |1 + L| >= 1 (R diagonal: loop at a time and
+    # for diagonal perturbations): gain down to 1/2, up to infinity; the unit circle meets
+    # |1 + L| = 1 at +-60 deg; ||S|| <= 1 puts |S - 1/2| <= 3/2, a balanced disk of 2/3.
+    down_db = 20.0 * math.log10(2.0)
+    phase = math.degrees(2.0 * math.asin(0.5))
+    assert np.all(m.gain_margin_down_db >= down_db - 1e-6)
+    assert np.all(np.isinf(m.gain_margin_up_db))
+    assert np.all(m.phase_margin_deg >= phase - 1e-6)
+    assert np.all(m.disk_margin >= 2.0 / 3.0 - 1e-6)
+    assert m.multiloop_disk_margin[0] >= 2.0 / 3.0 - 1e-6
+    # Kalman's inequality itself on a dense grid, evaluated by python-control.
+    L = control.ss(a.A[0], a.B[0], -a.state_gains[0], np.zeros((a.B.shape[2],) * 2))
+    w = np.logspace(-3, 4, 4000)
+    resp = L.frequency_response(w)
+    Lw = np.moveaxis(np.atleast_3d(resp.magnitude * np.exp(1j * resp.phase)), -1, 0)
+    case = a.case
+    r = np.diag([case.gamma if s == "flaperon" else case.beta for s in case.surfaces])
+    ret = np.eye(len(r)) + Lw.reshape(len(w), len(r), len(r))
+    smin = np.linalg.svd(np.sqrt(r) @ ret @ np.linalg.inv(np.sqrt(r)), compute_uv=False)[:, -1]
+    assert smin.min() >= 1.0 - 1e-9
+
+
+@pytest.mark.parametrize("name", MATCHED)
+def test_output_feedback_return_difference_is_lqr_times_i_minus_gy_d(design_point, name):
+    a = design_point[name]
+    w = np.array([0.0, 0.3, 3.0, 30.0, 60.0, 300.0])
+    m = a.B.shape[2]
+    n = a.A.shape[1]
+    L_of = frequency_response(a.A, a.B, a.C, a.D, w, left=-a.G_y)
+    L_sf = frequency_response(a.A, a.B, np.eye(n)[None], np.zeros((1, n, m)), w,
+                              left=-a.state_gains)
+    factor = np.eye(m) - a.G_y @ a.D
+    expected = factor[:, None] @ (np.eye(m) + L_sf)
+    np.testing.assert_allclose(np.eye(m) + L_of, expected, rtol=1e-9, atol=1e-9)
+    assert np.abs(factor - np.eye(m)).max() > 0.5  # the feedthrough matters here
+
+
+def test_output_feedback_margins_equal_state_feedback_when_d_is_zero():
+    plant = linearize(1000.0, flexible=False)
+    design = synthesize(plant)
+    C = plant.C[None]
+    B = plant.B[None][:, :, [1]]
+    zero = np.zeros((1, 4, 1))
+    G_y, _ = output_gains(design.G_x[None], design.G_thetac[None], C, zero)
+    of = loop_margins(plant.A[None], B, C, zero, G_y, surfaces=("canard",))
+    sf = loop_margins(plant.A[None], B, np.eye(4)[None], zero, design.G_x[None],
+                      surfaces=("canard",))
+    for field in ("disk_margin", "multiloop_disk_margin", "gain_margin_down_db",
+                  "phase_margin_deg"):
+        np.testing.assert_allclose(getattr(of, field), getattr(sf, field), rtol=1e-7)
+    with_d = case_margins(CASES["rigid/rigid"], [1000.0])
+    assert abs(with_d.disk_margin[0, 0] - sf.disk_margin[0, 0]) > 0.5
+
+
+def _brute_force_disk(a, radii=12, angles=96, tol=2e-3) -> float:
+    """Largest alpha with every complex diagonal input perturbation of the balanced disk
+    D(alpha) stable, by closed-loop eigenvalues (independent of S): bisection over alpha.
+    One input: the disk covered by a polar grid. Two: both perturbations on the disk's
+    edge (for complex scalar blocks a smallest destabilizing perturbation has all blocks of
+    equal size, mu = max over unitary diagonal Q of rho(Q M)), on a grid of phases each."""
+    A, B, C, D, G = a.A[0], a.B[0], a.C[0], a.D[0], a.G_y[0]
+    m = B.shape[1]
+    theta = np.linspace(0.0, 2.0 * np.pi, angles, endpoint=False)
+
+    def stable(alpha):
+        delta = (alpha * np.linspace(1.0 / radii, 1.0, radii)[:, None]
+                 * np.exp(1j * theta)).ravel()
+        f = (1.0 + delta / 2.0) / (1.0 - delta / 2.0)
+        if m == 1:
+            combos = f[:, None]
+        else:
+            edge = f[-angles:]
+            combos = np.stack(np.broadcast_arrays(edge[:, None], edge[None]), -1).reshape(-1, 2)
+        F = combos[:, None, :] * np.eye(m)
+        K = np.linalg.solve(np.eye(m) - G @ D @ F, np.broadcast_to(G @ C, (len(F),) + (G @ C)
+                                                                     .shape))
+        return bool(np.all(np.linalg.eigvals(A + B @ F @ K).real < 0.0))
+
+    lo, hi = 0.0, 2.0
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if stable(mid) else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+@pytest.mark.parametrize(("name", "velocity"), [("rigid/rigid", 1000.0), ("canard", 1000.0),
+                                                ("rigid", 1400.0), ("both", 1000.0)])
+def test_disk_margin_matches_a_brute_force_scan_of_perturbed_loops(name, velocity):
+    a = loop_arrays(CASES[name], [velocity])
+    margins = arrays_margins(a)
+    # The scan covers each disk with a finite grid, so it can only overestimate, by about
+    # the grid's spacing; 1 % covers it.
+    assert abs(_brute_force_disk(a) - margins.multiloop_disk_margin[0]) < 0.01 * max(
+        1.0, margins.multiloop_disk_margin[0])
+
+
+def _control_loop(a, dt=None):
+    """The loop L = -K P at the inputs as a python-control system (continuous or sampled)."""
+    A, B, C, D, G = a.A[0], a.B[0], a.C[0], a.D[0], a.G_y[0]
+    if dt is None:
+        return control.ss(A, B, -G @ C, -G @ D)
+    n, m = B.shape
+    Ad, Bd = discretize(A, B, dt)
+    P = control.ss(np.block([[Ad, np.zeros((n, m))], [np.zeros((m, n + m))]]),
+                   np.vstack([Bd, np.eye(m)]), np.hstack([C, D]), np.zeros((C.shape[0], m)),
+                   dt)
+    K_y, K_u = (x[0] for x in a.sampled_gains)
+    return -(control.ss(K_u, K_y, K_u, K_y, dt) * P)
+
+
+@pytest.mark.parametrize("name", ["rigid", "canard", "flaperon", "both"])
+@pytest.mark.parametrize("dt", [None, 1e-3])
+def test_disk_margins_equal_python_control_with_slycot(design_point, name, dt):
+    a = design_point[name]
+    ours = arrays_margins(a, dt=dt)
+    top = 1e4 if dt is None else math.pi / dt
+    w = np.linspace(1e-3, top, 20000) if dt else np.logspace(-3, 4, 20000)
+    dm, dgm, dpm = control.disk_margins(_control_loop(a, dt), w)
+    # Ours refines each peak: at least as small, and within the dense grid's resolution.
+    assert ours.multiloop_disk_margin[0] <= dm + 1e-9
+    assert ours.multiloop_disk_margin[0] == pytest.approx(dm, rel=2e-3)
+    gain, phase = disk_gain_phase(ours.multiloop_disk_margin[0])
+    assert gain == pytest.approx(dgm, rel=5e-3) and phase == pytest.approx(dpm, rel=5e-3)
+
+
+def test_mu_closed_form_equals_slycot_ab13md():
+    rng = np.random.default_rng(3)
+    M = rng.normal(size=(40, 2, 2)) + 1j * rng.normal(size=(40, 2, 2))
+    ref = np.array([ab13md(Mi, np.array([1, 1]), np.array([2, 2]))[0] for Mi in M])
+    np.testing.assert_allclose(mu_upper(M), ref, rtol=1e-6)
+
+
+def test_classical_margins_equal_python_control_on_continuous_loops(design_point):
+    a = design_point["flaperon"]
+    ours = arrays_margins(a)
+    gm, pm, _, _, wgc, _ = control.stability_margins(_control_loop(a))
+    assert ours.gain_margin_down_db[0, 0] == pytest.approx(-20.0 * math.log10(gm), abs=1e-3)
+    assert ours.phase_margin_deg[0, 0] == pytest.approx(pm, abs=1e-2)
+    assert ours.crossover_frequency[0, 0] == pytest.approx(wgc, rel=1e-4)
+
+
+def test_sampled_classical_margins_equal_a_dense_scan(design_point):
+    a = design_point["rigid/rigid"]
+    dt = 1e-3
+    ours = arrays_margins(a, dt=dt)
+    L = _control_loop(a, dt)
+
+    def loop(w):
+        return L(np.exp(1j * np.asarray(w) * dt))
+
+    w = np.linspace(1.0, math.pi / dt, 20001)
+    mag = np.abs(loop(w)) - 1.0
+    brackets = np.flatnonzero(np.sign(mag[1:]) != np.sign(mag[:-1]))
+    crossings = [scipy.optimize.brentq(lambda x: abs(loop(x)) - 1.0, w[i], w[i + 1],
+                                       xtol=1e-10) for i in brackets]
+    pm = min(180.0 - math.degrees(abs(np.angle(loop(x)))) for x in crossings)
+    assert ours.phase_margin_deg[0, 0] == pytest.approx(pm, abs=1e-3)
+    # The upward gain margin is set at the Nyquist frequency, where L is real.
+    nyquist = loop(math.pi / dt).real
+    assert ours.gain_margin_up_db[0, 0] == pytest.approx(20 * math.log10(-1 / nyquist), abs=1e-6)
+
+
+@pytest.mark.parametrize("name", MATCHED[:3])
+def test_sampled_margins_converge_as_dt_shrinks(design_point, name):
+    a = design_point[name]
+    cont = arrays_margins(a)
+    # State feedback (no feedthrough): the sampled margins tend to the continuous ones.
+    sf_c = _state_feedback(a)
+    errors = [abs(_state_feedback(a, sampling=Sampling(dt)).phase_margin_deg[0, 0]
+                  - sf_c.phase_margin_deg[0, 0]) for dt in (1e-3, 1e-4, 1e-5)]
+    assert errors[0] > errors[1] > errors[2] and errors[2] < 0.01
+    # Output feedback: pointwise S_d -> S, but the compensated feedthrough leaves the circle
+    # S_d ~ 1 + K_y D z^-1 near Nyquist, so alpha_d -> 1 / max(peak of |S - 1/2|, 1/2 + |K_y D|).
+    K_y, _ = a.sampled_gains
+    k = abs((K_y @ a.D)[0, 0, 0])
+    limit = 1.0 / max(1.0 / cont.disk_margin[0, 0], 0.5 + k)
+    errors = [abs(arrays_margins(a, dt=dt).disk_margin[0, 0] - limit)
+              for dt in (1e-3, 1e-4, 1e-5)]
+    # (The flaperon's limit is its continuous peak, reached already at dt = 1 ms.)
+    assert errors[2] <= errors[1] + 1e-9 <= errors[0] + 2e-9 and errors[2] < 2e-3 * limit
+
+
+def test_sampled_closed_loop_is_the_graphs_recursion(design_point):
+    a = design_point["canard"]
+    dt = 1e-3
+    K_y, K_u = a.sampled_gains
+    F = sampled_closed_loop(a.A, a.B, a.C, a.D, K_y, K_u, Sampling(dt))[0]
+    plant = linearize(1000.0)
+    Ad, Bd = discretize(plant.A, plant.B, dt)
+    rows = [plant.output_labels.index(y) for y in a.case.outputs]
+    law = discrete_law(a.G_y[0], a.G_thetac[0], a.D_m[0])
+    x0 = np.zeros(6)
+    x0[1] = 0.01
+    steps = 50
+    run = simulate(Ad, Bd, plant.C, plant.D, law, rows, [1], x0, np.zeros((steps, 3)),
+                   np.zeros(steps), dt)
+    z = np.concatenate([x0, [0.0]])
+    for k in range(steps):
+        z = F @ z
+        np.testing.assert_allclose(z[:6], run.x[k + 1], rtol=1e-10, atol=1e-14)
+        np.testing.assert_allclose(z[6:], run.u[k], rtol=1e-10, atol=1e-14)
+
+
+def test_delayed_response_modal_equals_dense_and_integer_delay_is_z_shift(design_point):
+    from fsw_sas import margins as mod
+
+    a = design_point["both"]
+    w = np.linspace(0.5, 3000.0, 37)
+    for delay in (0.0, 0.0004, 0.0023):
+        s = Sampling(1e-3, delay)
+        modal = frequency_response(a.A, a.B, a.C, a.D, w, s)[0]
+        dense = mod._dense_response(a.A[0], a.B[0], a.C[0], a.D[0], w, s)
+        np.testing.assert_allclose(modal, dense, rtol=1e-8, atol=1e-10)
+    base = frequency_response(a.A, a.B, a.C, a.D, w, Sampling(1e-3))[0]
+    two = frequency_response(a.A, a.B, a.C, a.D, w, Sampling(1e-3, 2e-3))[0]
+    np.testing.assert_allclose(two, base * np.exp(-2j * w * 1e-3)[:, None, None], rtol=1e-9,
+                               atol=1e-12)
+    cont = frequency_response(a.A, a.B, a.C, a.D, w, Sampling(None, 0.01))[0]
+    plain = frequency_response(a.A, a.B, a.C, a.D, w)[0]
+    np.testing.assert_allclose(cont, plain * np.exp(-1j * w * 0.01)[:, None, None], rtol=1e-12)
+
+
+def test_unstable_loops_have_no_margin_and_requirements_are_consistent():
+    m = case_margins(CASES["canard"], [1000.0, 1400.0], dt=1e-3)
+    assert m.stable.tolist() == [True, False]
+    assert m.disk_margin[1, 0] == 0.0 and m.multiloop_disk_margin[1] == 0.0
+    assert not m.meets_classical[1] and not m.meets_disk[1]
+    gain, phase = disk_gain_phase(REQUIRED_DISK_MARGIN)
+    assert gain >= 6.0 - 1e-12 and phase == pytest.approx(45.0)
