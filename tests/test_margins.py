@@ -119,8 +119,8 @@ def _brute_force_disk(a, radii=12, angles=96, tol=2e-3) -> float:
             edge = f[-angles:]
             combos = np.stack(np.broadcast_arrays(edge[:, None], edge[None]), -1).reshape(-1, 2)
         F = combos[:, None, :] * np.eye(m)
-        K = np.linalg.solve(np.eye(m) - G @ D @ F, np.broadcast_to(G @ C, (len(F),) + (G @ C)
-                                                                     .shape))
+        GC = G @ C
+        K = np.linalg.solve(np.eye(m) - G @ D @ F, np.broadcast_to(GC, (len(F), *GC.shape)))
         return bool(np.all(np.linalg.eigvals(A + B @ F @ K).real < 0.0))
 
     lo, hi = 0.0, 2.0
