@@ -1,13 +1,21 @@
-"""``fsw-model``: eigenvalue tables, model export and the open-loop velocity root locus.
+"""``fsw-model``: eigenvalue tables, model export, the open-loop velocity root locus, margins.
 
     fsw-model eig --velocity 500 1000 1400 2000 [--rigid]
     fsw-model export --velocity 1000 [--rigid] --output model.json|.npz|.mat
     fsw-model locus --from 500 --to 2000 --points 300 --output fig1.png [--rigid]
+    fsw-model margins --velocity 1400 [--design-velocity 1000] --design rigid|canard|flaperon|both
+                      [--rigid] [--dt 0.001] [--delay 0] [--json]
 
 Velocities in ft/s. Export writes A, B (surfaces flaperon, canard), B_gust, C, D (surfaces),
 D_gust with the state, input, disturbance and output names (paper's units: ft, slug, s,
-rad; the gust in ft/s). Errors print one line on stderr and exit with status 2 (bad
-arguments) or 1 (the work failed).
+rad; the gust in ft/s). Margins (fsw_sas.margins) are those at the actuator inputs of the
+design's output-feedback loop at --velocity with gains designed at --design-velocity (default
+the paper's 1000 ft/s; give --velocity again for scheduled gains), on the flexible aircraft
+(--rigid: the rigid design on the rigid aircraft), continuous or the graph's sampled law at
+--dt s with an input delay of --delay s: per loop the balanced disk margin and its gain (dB)
+and phase (deg) margins, the classical margins, and the multiloop disk margin. In --json,
+an unbounded margin is the string "inf" and one that does not apply is null. Errors print
+one line on stderr and exit with status 2 (bad arguments) or 1 (the work failed).
 """
 
 from __future__ import annotations
@@ -79,7 +87,34 @@ def build_parser() -> argparse.ArgumentParser:
     locus.add_argument("--points", type=_points, default=300)
     locus.add_argument("--rigid", action="store_true", help="rigid 4-state model")
     locus.add_argument("--output", type=Path, required=True, help="FILE.png")
+    margins = sub.add_parser("margins", help="disk and classical margins at the actuator inputs")
+    margins.add_argument("--velocity", type=velocity, required=True, help="ft/s")
+    margins.add_argument("--design-velocity", type=velocity, default=None,
+                         help="ft/s the gains are designed at (default 1000)")
+    margins.add_argument("--design", choices=("rigid", "canard", "flaperon", "both"),
+                         required=True)
+    margins.add_argument("--rigid", action="store_true",
+                         help="rigid aircraft (only with --design rigid)")
+    margins.add_argument("--dt", type=_seconds(False), default=None,
+                         help="sample time of the graph's sampled law, s (default: continuous)")
+    margins.add_argument("--delay", type=_seconds(True), default=0.0,
+                         help="pure delay at the actuator inputs, s (needs --dt)")
+    margins.add_argument("--json", action="store_true", help="machine-readable output")
     return parser
+
+
+def _seconds(zero_ok: bool):
+    """argparse type: a time in s, > 0 (or >= 0 with ``zero_ok``) and at most 1 s."""
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+        if not (value >= 0.0 if zero_ok else value > 0.0) or not value <= 1.0:
+            bound = ">= 0" if zero_ok else "> 0"
+            raise argparse.ArgumentTypeError(f"must be {bound} and <= 1 s, got {text}")
+        return value
+    return parse
 
 
 def model_document(velocity_ft_s: float, *, flexible: bool) -> dict:
@@ -140,11 +175,100 @@ def _locus(args) -> None:
     fig.savefig(args.output, dpi=120)
 
 
+def _plain(value):
+    """JSON-safe: inf as the string "inf", NaN as null, recursively."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, float) and not np.isfinite(value):
+        return None if np.isnan(value) else ("inf" if value > 0 else "-inf")
+    return value
+
+
+def margins_document(args) -> dict:
+    """The margins of the ``margins`` verb as a document (see the module doc)."""
+    from fsw_plant.paper import DESIGN_VELOCITY
+    from fsw_sas.cases import CASES, case_margins
+    from fsw_sas.margins import (
+        REQUIRED_DISK_MARGIN,
+        REQUIRED_GAIN_MARGIN_DB,
+        REQUIRED_PHASE_MARGIN_DEG,
+    )
+
+    name = "rigid/rigid" if args.rigid else args.design
+    case = CASES[name]
+    design_velocity = DESIGN_VELOCITY if args.design_velocity is None else args.design_velocity
+    margins = case_margins(case, [args.velocity], design_velocity, dt=args.dt, delay=args.delay)
+    return {
+        "velocity_ft_s": args.velocity, "design_velocity_ft_s": design_velocity,
+        "design": args.design, "case": case.label,
+        "aircraft": "flexible" if case.plant_flexible else "rigid",
+        "outputs": list(case.outputs), "dt_s": args.dt, "delay_s": args.delay,
+        **margins.row(0),
+        "requirement": {"gain_margin_db": REQUIRED_GAIN_MARGIN_DB,
+                        "phase_margin_deg": REQUIRED_PHASE_MARGIN_DEG,
+                        "disk_margin": REQUIRED_DISK_MARGIN},
+    }
+
+
+def _num(value, fmt: str) -> str:
+    """``value`` in ``fmt`` ('W.Pf'); '-' for NaN and 'inf' in the same width."""
+    width = int(fmt.split(".")[0])
+    if np.isnan(value):
+        return f"{'-':>{width}}"
+    return f"{'inf':>{width}}" if np.isinf(value) else format(value, fmt)
+
+
+def margins_table(doc: dict) -> str:
+    """The margins document as a readable table."""
+    sampled = f"sampled, dt = {doc['dt_s']:g} s" if doc["dt_s"] else "continuous"
+    if doc["delay_s"]:
+        sampled += f", input delay {doc['delay_s']:g} s"
+    lines = [f"Margins at the actuator inputs: {doc['case']}, {doc['velocity_ft_s']:g} ft/s, "
+             f"gains designed at {doc['design_velocity_ft_s']:g} ft/s, {sampled}",
+             f"closed loop {'stable' if doc['stable'] else 'UNSTABLE (every margin 0)'}",
+             f"{'loop':10s} {'disk':>6s} {'DGM dB':>7s} {'DPM deg':>8s} {'at rad/s':>9s} | "
+             f"{'GM up dB':>8s} {'GM dn dB':>8s} {'PM deg':>7s} {'at rad/s':>9s} "
+             f"{'delay s':>8s}"]
+    for surface, loop in doc["loops"].items():
+        c = loop["classical"]
+        lines.append(f"{surface:10s} {_num(loop['disk_margin'], '6.3f')} "
+                     f"{_num(loop['gain_margin_db'], '7.2f')} "
+                     f"{_num(loop['phase_margin_deg'], '8.1f')} "
+                     f"{_num(loop['disk_frequency_rad_s'], '9.1f')} | "
+                     f"{_num(c['gain_margin_up_db'], '8.2f')} "
+                     f"{_num(c['gain_margin_down_db'], '8.2f')} "
+                     f"{_num(c['phase_margin_deg'], '7.1f')} "
+                     f"{_num(c['crossover_frequency_rad_s'], '9.1f')} "
+                     f"{_num(c['delay_margin_s'], '8.4f')}")
+    ml = doc["multiloop"]
+    lines.append(f"{'multiloop':10s} {_num(ml['disk_margin'], '6.3f')} "
+                 f"{_num(ml['gain_margin_db'], '7.2f')} {_num(ml['phase_margin_deg'], '8.1f')} "
+                 f"{_num(ml['frequency_rad_s'], '9.1f')}")
+    req, ok = doc["requirement"], doc["meets_mil_f_9490d"]
+    lines.append(f"MIL-F-9490D ({req['gain_margin_db']:g} dB, {req['phase_margin_deg']:g} deg): "
+                 f"classical loop at a time {'met' if ok['classical'] else 'NOT met'}; "
+                 f"multiloop disk >= {req['disk_margin']:.3f} "
+                 f"{'met' if ok['disk'] else 'NOT met'}")
+    return "\n".join(lines)
+
+
+def _margins(args) -> None:
+    if args.rigid and args.design != "rigid":
+        raise CliError("fsw-model: error: argument --rigid: the rigid aircraft flies only "
+                       "--design rigid", status=2)
+    if args.delay and args.dt is None:
+        raise CliError("fsw-model: error: argument --delay: needs --dt (the delay of the "
+                       "continuous loop is its delay margin)", status=2)
+    doc = margins_document(args)
+    print(json.dumps(_plain(doc), indent=1) if args.json else margins_table(doc))
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``fsw-model`` console script; returns the exit status."""
     try:
         args = build_parser().parse_args(argv)
-        {"eig": _eig, "export": _export, "locus": _locus}[args.command](args)
+        {"eig": _eig, "export": _export, "locus": _locus,
+         "margins": _margins}[args.command](args)
     except CliError as err:
         print(err, file=sys.stderr)
         return err.status
