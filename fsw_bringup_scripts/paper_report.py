@@ -137,7 +137,7 @@ def write_tables_json(out: Path, result: dict, claims: list[dict]) -> None:
 
 def reproduce(out: Path, progress=print) -> dict:
     """Compute everything and write it into ``out``; returns the tables.json document."""
-    from fsw_bringup_scripts import paper_figures
+    from fsw_bringup_scripts import beyond_paper, paper_figures
     from fsw_plant import load_parameters
 
     out.mkdir(parents=True, exist_ok=True)
@@ -148,6 +148,7 @@ def reproduce(out: Path, progress=print) -> dict:
     claims = paper_figures.make_all(out, result, progress=progress)
     tau_n = load_parameters().stick_time_constant
     write_report(out, result, claims, tau_n)
+    beyond_paper.append_to_report(out, progress)
     write_tables_json(out, result, claims)
     progress(f"wrote {out}/report.md, tables.json, fig01-fig15.png "
              f"in {time.perf_counter() - t0:.1f} s")

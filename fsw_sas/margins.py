@@ -250,10 +250,13 @@ def _inverse(M: np.ndarray) -> np.ndarray:
         if m == 1:
             return 1.0 / M
         if m == 2:
-            det = M[..., 0, 0] * M[..., 1, 1] - M[..., 0, 1] * M[..., 1, 0]
-            adj = np.stack([np.stack([M[..., 1, 1], -M[..., 0, 1]], -1),
-                            np.stack([-M[..., 1, 0], M[..., 0, 0]], -1)], -2)
-            return adj / det[..., None, None]
+            inv_det = 1.0 / (M[..., 0, 0] * M[..., 1, 1] - M[..., 0, 1] * M[..., 1, 0])
+            out = np.empty_like(M)
+            out[..., 0, 0] = M[..., 1, 1] * inv_det
+            out[..., 0, 1] = -M[..., 0, 1] * inv_det
+            out[..., 1, 0] = -M[..., 1, 0] * inv_det
+            out[..., 1, 1] = M[..., 0, 0] * inv_det
+            return out
     return np.linalg.inv(M)
 
 
@@ -568,13 +571,7 @@ def sampled_closed_loop(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarr
     N, n, m = B.shape
     dt = sampling.dt
     d, eps = sampling.steps
-    aug = np.zeros((N, n + m, n + m))
-    aug[:, :n, :n], aug[:, :n, n:] = A, B
-
-    def zoh(h):
-        phi = scipy.linalg.expm(aug * h)
-        return phi[:, :n, :n], phi[:, :n, n:]
-
+    zoh = _zoh(A, B)
     Ad, _ = zoh(dt)
     Ah, B0 = zoh(dt - eps)
     B1 = Ah @ zoh(eps)[1] if eps > 0.0 else np.zeros_like(B)
@@ -596,6 +593,29 @@ def sampled_closed_loop(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarr
     for j in range(1, d + 1):
         F[:, n + m * j:n + m * (j + 1), n + m * (j - 1):n + m * j] = np.eye(m)
     return F
+
+
+def _zoh(A: np.ndarray, B: np.ndarray) -> Callable[[float], tuple[np.ndarray, np.ndarray]]:
+    """h -> (e^(A h), int_0^h e^(A s) ds B) for stacked A (N, n, n), B (N, n, m): through the
+    eigen-decomposition, with scipy's expm where the eigenvectors are ill-conditioned."""
+    lam, V = np.linalg.eig(A)
+    Vinv = np.linalg.inv(V)
+    cond = np.linalg.norm(V, axis=(1, 2)) * np.linalg.norm(Vinv, axis=(1, 2))
+    poor = np.flatnonzero(~(cond <= MAX_MODAL_CONDITION))
+    VinvB = Vinv @ B
+    n, m = B.shape[1:]
+
+    def zoh(h: float) -> tuple[np.ndarray, np.ndarray]:
+        e = np.exp(lam * h)
+        Ad = ((V * e[:, None, :]) @ Vinv).real
+        Bd = ((V * _phi(lam, h)[:, None, :]) @ VinvB).real
+        for i in poor:
+            aug = np.zeros((n + m, n + m))
+            aug[:n, :n], aug[:n, n:] = A[i], B[i]
+            phi = scipy.linalg.expm(aug * h)
+            Ad[i], Bd[i] = phi[:n, :n], phi[:n, n:]
+        return Ad, Bd
+    return zoh
 
 
 def sampled_spectral_radius(A, B, C, D, K_y, K_u, sampling: Sampling) -> np.ndarray:

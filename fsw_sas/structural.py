@@ -37,6 +37,11 @@ from fsw_sas.riccati import lyapunov_batch
 DEFAULT_WEIGHTS = np.concatenate([[0.0], np.logspace(-3.0, 2.0, 16)])
 #: Surface sets of the family (Table 5's designs).
 FAMILY = ("canard", "flaperon", "both")
+#: The recommended structural-mode design: the flaperon alone with this Z_T_dot weight. At
+#: 1000 ft/s it doubles the bending damping of Table 5's flaperon design with less surface
+#: activity, a smaller Z_T gust peak and the same q peak, and keeps 6 dB / 45 deg in the
+#: graph's sampled loop (docs/margins.md has the trade curves behind the choice).
+RECOMMENDED = ("flaperon", 0.2)
 #: Gust response horizon and step, s.
 GUST_HORIZON_S = 3.0
 GUST_STEP_S = 0.002
