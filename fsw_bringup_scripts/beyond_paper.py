@@ -47,6 +47,8 @@ TABLE_VELOCITIES = tuple(paper.VELOCITY_LABELS.values())
 #: The gain scheduler's kind of grid (100 ft/s) over the sweep, for the interpolation check.
 SCHEDULE_GRID = np.arange(300.0, 2501.0, 100.0)
 ORDER = ("rigid/rigid", "rigid", "canard", "flaperon", "both")
+#: Z_T_dot weights whose scheduled flaperon designs are swept for the requirement.
+SCHEDULED_WEIGHTS = (0.0, 0.05, 0.1, 0.2, 0.5)
 GAINS = {"fixed": paper.DESIGN_VELOCITY, "scheduled": None}
 MODELS = {"continuous": None, "sampled": GRAPH_DT_S}
 
@@ -97,8 +99,12 @@ def compute(progress: Callable[[str], object] = print) -> dict:
     for name in ORDER:
         m = case_margins(CASES[name], SWEEP, None, dt=GRAPH_DT_S, schedule_grid=SCHEDULE_GRID)
         ref = sweeps[(name, "scheduled", "sampled")]
-        interp[name] = float(np.max(np.abs(m.multiloop_disk_margin
-                                           - ref.multiloop_disk_margin)))
+        diff = np.abs(m.multiloop_disk_margin - ref.multiloop_disk_margin)
+        k = int(np.argmax(diff))
+        interp[name] = {"max": float(diff[k]), "at_ft_s": float(SWEEP[k]),
+                        "median": float(np.median(diff)),
+                        "stability_differs_ft_s": _spans(intervals(SWEEP,
+                                                                   m.stable != ref.stable))}
     feed, limits = {}, {}
     for name in ORDER:
         a = loop_arrays(CASES[name], [paper.DESIGN_VELOCITY])
@@ -126,10 +132,16 @@ def compute(progress: Callable[[str], object] = print) -> dict:
     rec_case = CASES[fam].weighted(weight)
     rec_sweeps = {(g, mdl): case_margins(rec_case, SWEEP, dv, dt=dt)
                   for g, dv in GAINS.items() for mdl, dt in MODELS.items()}
+    scheduled_weights = {}
+    for w in SCHEDULED_WEIGHTS:
+        m = case_margins(CASES[fam].weighted(w), SWEEP, None, dt=GRAPH_DT_S)
+        scheduled_weights[w] = {"classical": intervals(SWEEP, m.meets_classical),
+                                "disk": intervals(SWEEP, m.meets_disk)}
     progress(f"  structural-mode designs ({time.perf_counter() - t0:.1f} s)")
     return {"sweeps": sweeps, "points": points, "interp": interp, "feed": feed,
             "limits": limits, "boundaries": boundaries, "open_loop": open_loop,
             "trades": trades, "recommended": recommended, "rec_sweeps": rec_sweeps,
+            "scheduled_weights": scheduled_weights,
             "seconds": time.perf_counter() - t0}
 
 
@@ -307,18 +319,24 @@ def markdown(result: dict, figures: dict[str, str]) -> list[str]:
         "ways and 45 deg (MIL-F-9490D); '+ disk' = the multiloop disk keeps 6 dB and 45 deg "
         f"for all inputs at once (alpha >= {REQUIRED_DISK_MARGIN:.3f}).\n")
     for gains in GAINS:
-        what = (f"fixed gains (designed at {V:g} ft/s)" if gains == "fixed"
-                else "scheduled gains (re-synthesized at each velocity, D_m there)")
-        out.append(f"### {what.capitalize()}\n")
+        what = (f"Fixed gains (designed at {V:g} ft/s)" if gains == "fixed"
+                else "Scheduled gains (re-synthesized at each velocity, D_m there)")
+        out.append(f"### {what}\n")
         out.append(_margin_table(result, gains) + "\n")
         out.append(f"Where the requirement is met over {SWEEP[0]:.0f}-{SWEEP[-1]:.0f} ft/s "
                    f"({len(SWEEP)} velocities), ft/s:\n")
         out.append(_where_met(result, gains) + "\n")
         out.append(f"![margins, {gains} gains]({figures[gains]})\n")
-    worst = max(result["interp"].values())
-    out.append(f"Interpolating the schedule linearly between designs every 100 ft/s (as the "
-               f"gain scheduler does) instead of re-synthesizing at every velocity changes the "
-               f"sampled multiloop disk margin by at most {worst:.3g} over the sweep.\n")
+    out.append("Interpolating the schedule linearly between designs every 100 ft/s (as the "
+               "gain scheduler does) instead of re-synthesizing at every velocity changes the "
+               "sampled multiloop disk margin by (median, largest at):\n")
+    lines = ["| design | median | largest | at ft/s | stability differs at ft/s |",
+             "|---|---:|---:|---:|---|"]
+    for name in ORDER:
+        d = result["interp"][name]
+        lines.append(f"| {CASES[name].label} | {d['median']:.2g} | {d['max']:.3g} | "
+                     f"{d['at_ft_s']:.0f} | {d['stability_differs_ft_s']} |")
+    out.append("\n".join(lines) + "\n")
     out.append("## Beyond the paper: what the n_z feedthrough does\n")
     out.append(
         "The LQR return difference at the input, I - G_x (sI - A)^-1 B, satisfies Kalman's "
@@ -408,6 +426,15 @@ def markdown(result: dict, figures: dict[str, str]) -> list[str]:
         f"{_f(rec.boundary_up_sampled.velocity, '.0f')} ft/s sampled), which scheduling "
         "recovers: with scheduled gains it keeps the requirement over "
         f"{_spans(intervals(SWEEP, scheduled.meets_classical))} ft/s (sampled, classical).\n")
+    out.append(
+        "A constant weight in a schedule damps the bending mode more at higher dynamic "
+        "pressure, where the unweighted design is already well damped, and costs upward gain "
+        "margin there (the K_y D feedthrough grows). Where the scheduled flaperon designs "
+        "keep 6 dB / 45 deg in the sampled loop, by weight (ft/s):\n")
+    lines = ["| z_t_dot_weight | classical | disk |", "|---:|---|---|"]
+    for w, spans in result["scheduled_weights"].items():
+        lines.append(f"| {w:g} | {_spans(spans['classical'])} | {_spans(spans['disk'])} |")
+    out.append("\n".join(lines) + "\n")
     return out
 
 
@@ -441,6 +468,9 @@ def document(result: dict) -> dict:
              for fam, pts in result["trades"].items()}
     fam, weight = RECOMMENDED
     return _jsonable({"graph_dt_s": GRAPH_DT_S, "margins": table, "limits": result["limits"],
+                      "interpolation": result["interp"],
+                      "scheduled_weights": {f"{w:g}": v for w, v in
+                                            result["scheduled_weights"].items()},
                       "feedthrough": result["feed"], "boundaries": boundaries,
                       "open_loop": result["open_loop"], "trade": trade,
                       "recommended": {"surfaces": fam, "z_t_dot_weight": weight}})
