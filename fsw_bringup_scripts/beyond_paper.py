@@ -30,6 +30,7 @@ from fsw_sas.margins import (
     REQUIRED_PHASE_MARGIN_DEG,
     Margins,
 )
+from fsw_sas.saturated import departure_velocity
 from fsw_sas.structural import (
     DEFAULT_WEIGHTS,
     FAMILY,
@@ -47,6 +48,8 @@ TABLE_VELOCITIES = tuple(paper.VELOCITY_LABELS.values())
 #: The gain scheduler's kind of grid (100 ft/s) over the sweep, for the interpolation check.
 SCHEDULE_GRID = np.arange(300.0, 2501.0, 100.0)
 ORDER = ("rigid/rigid", "rigid", "canard", "flaperon", "both")
+#: Horizon of the rate-limited frozen-velocity runs, s.
+LIMITED_HORIZON_S = 5.0
 #: Z_T_dot weights whose scheduled flaperon designs are swept for the requirement.
 SCHEDULED_WEIGHTS = (0.0, 0.05, 0.1, 0.2, 0.5)
 GAINS = {"fixed": paper.DESIGN_VELOCITY, "scheduled": None}
@@ -125,6 +128,10 @@ def compute(progress: Callable[[str], object] = print) -> dict:
                 d: stability_changes(roots, case.plant_states, paper.DESIGN_VELOCITY, d, dt=dt)
                 for d in ("up", "down")}
     open_loop = open_loop_changes(True)
+    limited = {name: departure_velocity(CASES[name], paper.DESIGN_VELOCITY,
+                                        paper.DESIGN_VELOCITY, SWEEP[-1], dt=GRAPH_DT_S,
+                                        duration=LIMITED_HORIZON_S, points=8)
+               for name in ORDER}
     progress(f"  stability boundaries ({time.perf_counter() - t0:.1f} s)")
     trades = {fam: trade_family(fam, DEFAULT_WEIGHTS, dt=GRAPH_DT_S) for fam in FAMILY}
     fam, weight = RECOMMENDED
@@ -140,6 +147,7 @@ def compute(progress: Callable[[str], object] = print) -> dict:
     progress(f"  structural-mode designs ({time.perf_counter() - t0:.1f} s)")
     return {"sweeps": sweeps, "points": points, "interp": interp, "feed": feed,
             "limits": limits, "boundaries": boundaries, "open_loop": open_loop,
+            "limited": limited,
             "trades": trades, "recommended": recommended, "rec_sweeps": rec_sweeps,
             "scheduled_weights": scheduled_weights,
             "seconds": time.perf_counter() - t0}
@@ -392,6 +400,24 @@ def markdown(result: dict, figures: dict[str, str]) -> list[str]:
             lines.append(f"| {CASES[name].label} | {mdl} | {_boundary_text(b['up'])} | "
                          f"{_boundary_text(b['down'])} |")
     out.append("\n".join(lines) + "\n")
+    out.append(
+        "The sampled loop's first boundary is the Nyquist-frequency feedthrough mode, which "
+        "alternates the surface command every sample; the plant's actuator rate limit (60 "
+        f"deg/s, {60.0 * GRAPH_DT_S:g} deg per step) holds it to a small limit cycle. Flown "
+        "with the limits (fsw_sas.saturated: frozen velocity, gains fixed at "
+        f"{V:g} ft/s, from the sharp gust, {LIMITED_HORIZON_S:g} s), the graph's loop "
+        "departs only where an aircraft mode goes unstable:\n")
+    lines = ["| design | sampled linear boundary ft/s | departs with the limits ft/s | "
+             "reason | steps with a limit active |", "|---|---:|---:|---|---:|"]
+    for name in ORDER:
+        v, run = result["limited"][name]
+        first = next((b for b in result["boundaries"][(name, "sampled")]["up"]
+                      if b.becomes == "unstable"), None)
+        lines.append(f"| {CASES[name].label} | {_f(first.velocity if first else None, '.0f')}"
+                     f" | {_f(v, '.0f') if run else 'none to ' + format(SWEEP[-1], '.0f')} | "
+                     f"{run.reason.replace('|', '&#124;') if run else '-'} | "
+                     f"{format(run.saturated_fraction, '.0%') if run else '-'} |")
+    out.append("\n".join(lines) + "\n")
     fam, weight = RECOMMENDED
     out.append("## Beyond the paper: the structural-mode design (the paper's last sentence)\n")
     out.append(
@@ -473,6 +499,8 @@ def document(result: dict) -> dict:
                                             result["scheduled_weights"].items()},
                       "feedthrough": result["feed"], "boundaries": boundaries,
                       "open_loop": result["open_loop"], "trade": trade,
+                      "limited_departure_ft_s": {n: v for n, (v, _) in
+                                                 result["limited"].items()},
                       "recommended": {"surfaces": fam, "z_t_dot_weight": weight}})
 
 

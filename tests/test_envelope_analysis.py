@@ -95,3 +95,19 @@ def test_limits_bracket_the_requirement():
     canard = loop_arrays(CASES["canard"], [DESIGN_VELOCITY])
     assert sample_time_limit(canard) == 0.0
     assert continuous_delay_bound(canard)[0, 0] > 0.5
+
+
+def test_rate_limits_hold_the_nyquist_mode_and_the_loop_departs_at_the_aircraft_boundary():
+    from fsw_plant.actuators import ActuatorLimits
+    from fsw_sas.saturated import departure_velocity, frozen_run
+
+    case = CASES["rigid"]
+    nyquist, _ = case_boundaries(case, DESIGN_VELOCITY, dt=1e-3)
+    flutter, _ = case_boundaries(case, DESIGN_VELOCITY)
+    v = nyquist.velocity + 20.0
+    free = ActuatorLimits(position=np.array([1e9, 1e9]), rate=np.array([1e12, 1e12]))
+    assert frozen_run(case, v, DESIGN_VELOCITY, duration=2.0, limits=free).departed
+    held = frozen_run(case, v, DESIGN_VELOCITY, duration=2.0)
+    assert not held.departed and held.saturated_fraction > 0.5
+    departs, run = departure_velocity(case, DESIGN_VELOCITY, 1600.0, 1900.0, points=4)
+    assert run.departed and departs == pytest.approx(flutter.velocity, rel=0.02)
