@@ -46,7 +46,7 @@ from fsw_sas.synthesis import SynthesisError
 
 NODE_NAME = "fsw_gain_scheduler"
 SERVICE_TIMEOUT_S = 5.0
-WEIGHTS = ("rho", "gamma", "beta", "tau_n")
+WEIGHTS = ("rho", "gamma", "beta", "tau_n", "z_t_dot_weight", "z_t_weight")
 
 
 @lru_cache(maxsize=1)
@@ -67,6 +67,11 @@ def specs() -> tuple[ParamSpec, ...]:
         ParamSpec("beta", 1.0, "canard weight beta" + later, low=0.0),
         ParamSpec("tau_n", load_parameters().stick_time_constant, "stick Gauss-Markov time "
                   "constant (default: fitted)" + later, "s", above=0.0),
+        ParamSpec("z_t_dot_weight", 0.0, "weight on the wing-tip bending rate Z_T_dot in the "
+                  "cost (flexible_design only; 0 = the paper's designs; docs/margins.md "
+                  "recommends 0.2 with the flaperon)" + later, low=0.0),
+        ParamSpec("z_t_weight", 0.0, "weight on the wing-tip deflection Z_T in the cost "
+                  "(flexible_design only)" + later, low=0.0),
         ParamSpec("schedule_file", "", "JSON schedule to load instead of synthesizing",
                   read_only=True),
         ParamSpec("save_file", "", "write the schedule held to this JSON file at start-up",
