@@ -74,6 +74,10 @@ FSW_PREFIX = "/fsw/"
 STORAGE_PLUGINS = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
 #: History depth of the recorder's subscriptions: the graph's own (deep, so bursts are kept).
 SUBSCRIPTION_DEPTH = topics.DATA_DEPTH
+#: On a stop, the recorder keeps taking what its subscriptions still hold until nothing has
+#: come for this long (at most 1.5 s in all), s. A recorder far behind a fast graph catches up
+#: while it runs: stop it once its /diagnostics counts no longer grow.
+DRAIN_QUIET_S = 0.25
 #: Default period of pushing written messages to the operating system, s (steady time).
 FLUSH_PERIOD = 0.5
 #: Subscription QoS of the topics subscribed before their publishers exist: the graph's.
@@ -374,7 +378,8 @@ def main(argv: list[str] | None = None) -> int:
         return recorder
 
     try:
-        code = run([make], "single", args=["fsw-record", *args.ros_args])
+        code = run([make], "single", args=["fsw-record", *args.ros_args], drain=DRAIN_QUIET_S,
+                   progress=lambda: sum(made[0].counts.values()) if made else 0)
     finally:
         for recorder in made:
             recorder.stop()

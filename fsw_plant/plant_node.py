@@ -136,8 +136,9 @@ class PlantNode(Node):
 
     def _missing_peers(self) -> list[str]:
         """What step 0 still waits for: the SAS matched to this node's own endpoints (not only
-        discovered), every discovered gust publisher matched and the gust node's state
-        subscription matched, and ``min_state_subscribers`` observers in other processes."""
+        discovered), every discovered gust publisher and state or measurement subscriber
+        matched (a recorder started before the plant misses nothing), and
+        ``min_state_subscribers`` observers in other processes."""
         missing = []
         measured = self._pub_meas.get_subscription_count()
         if measured == 0 or measured < self.count_subscribers(topics.MEASUREMENTS):
@@ -148,12 +149,12 @@ class PlantNode(Node):
         gusts = self._gust_sub.get_publisher_count()
         if (self.expect_gust and gusts == 0) or gusts < self.count_publishers(topics.GUST):
             missing.append(f"a matched {topics.GUST} publisher (the gust node)")
-        sources = {i.node_name for topic in (topics.GUST, topics.PITCH_RATE_COMMAND)
-                   for i in self.get_publishers_info_by_topic(topic)}
-        serving = sum(i.node_name in sources
-                      for i in self.get_subscriptions_info_by_topic(topics.STATE))
-        if self._pub_state.get_subscription_count() < serving:
-            missing.append(f"the gust node's {topics.STATE} subscription, matched")
+        for publisher, topic in ((self._pub_state, topics.STATE),
+                                 (self._pub_meas, topics.MEASUREMENTS)):
+            matched, discovered = publisher.get_subscription_count(), self.count_subscribers(topic)
+            if matched < discovered:
+                missing.append(f"the discovered {topic} subscribers matched ({matched} of "
+                               f"{discovered}; an incompatible QoS never matches)")
         observers = self._observers()
         if observers < self.min_state_subscribers:
             missing.append(f"{self.min_state_subscribers} {topics.STATE} subscribers in other "

@@ -21,6 +21,7 @@ from importlib import resources
 
 import rclpy
 from rclpy.context import Context
+from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.executors import Executor, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
@@ -31,6 +32,12 @@ from rclpy.task import Future
 from fsw_plant.contract.param_spec import ParamSpec, help_text
 
 EXECUTORS = ("events", "single")
+#: How long a stopping process waits for its reliable readers to acknowledge what it
+#: published (a recorder in another process that fell behind catches up), s.
+ACK_TIMEOUT_S = 10.0
+#: Longest drain of a stopping reader's backlog (see ``run``), s: every process exits within
+#: 2 s of SIGINT/SIGTERM.
+DRAIN_LIMIT_S = 1.5
 #: The environment variable through which Fast DDS (2.x, as in Jazzy) reads XML profiles.
 DDS_PROFILE_VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"
 
@@ -111,11 +118,16 @@ def spin_until(executor: Executor, stop: StopFlag, timeout: float | None = None,
 
 
 def run(factories: Sequence[Callable[[Context, StopFlag], Node]], executor_kind: str = "events",
-        args: list[str] | None = None, drain: float = 0.0) -> int:
+        args: list[str] | None = None, drain: float = 0.0,
+        progress: Callable[[], int] | None = None) -> int:
     """Create the nodes with ``factories`` in a fresh context and spin them until a signal.
 
     ``drain`` (s wall): keep spinning this long after the stop, so that messages already sent
-    (e.g. the last sample, to a recorder in this process) are delivered. Returns the process
+    (e.g. the last sample, to a recorder in this process) are delivered; with ``progress`` (a
+    count that grows while messages are taken, e.g. a recorder's), keep spinning until it has
+    not grown for ``drain`` s (at most ``DRAIN_LIMIT_S``): a reader that fell behind takes
+    what its history still holds. Publishers then wait for their readers' acknowledgements
+    (``wait_for_readers``) before the nodes are destroyed. Returns the process
     exit code (0 on SIGINT/SIGTERM or when a node sets the stop flag; 2 when a node cannot be
     created from its parameters or files: one line on stderr says why, e.g. the file and field
     of a bad data file).
@@ -137,10 +149,9 @@ def run(factories: Sequence[Callable[[Context, StopFlag], Node]], executor_kind:
             executor.add_node(node)
         spin_until(executor, stop, shutdown=drain <= 0.0)
         if drain > 0.0:
-            deadline = time.monotonic() + drain
-            while time.monotonic() < deadline:
-                executor.spin_once(timeout_sec=0.02)
+            drain_executor(executor, drain, progress)
             executor.shutdown(timeout_sec=2.0)
+        wait_for_readers(nodes)
     finally:
         for node in nodes:
             node.destroy_node()
@@ -149,6 +160,35 @@ def run(factories: Sequence[Callable[[Context, StopFlag], Node]], executor_kind:
         for s, handler in previous.items():
             signal.signal(s, handler)
     return 0
+
+
+def drain_executor(executor: Executor, quiet: float,
+                   progress: Callable[[], int] | None = None) -> None:
+    """Spin ``executor`` for ``quiet`` s, or with ``progress`` until it has not grown for
+    ``quiet`` s (at most DRAIN_LIMIT_S in all)."""
+    start = time.monotonic()
+    last, since = (progress() if progress else 0), start
+    while time.monotonic() - since < quiet and time.monotonic() - start < DRAIN_LIMIT_S:
+        executor.spin_once(timeout_sec=0.02)
+        now_count = progress() if progress else last
+        if now_count != last:
+            last, since = now_count, time.monotonic()
+
+
+def wait_for_readers(nodes: Sequence[Node], timeout: float = ACK_TIMEOUT_S) -> bool:
+    """Wait (at most ``timeout`` s in all) until every reliable reader has acknowledged what
+    the ``nodes`` published, so that nothing is lost when the process exits; True if all did.
+    A reader that does not within the time is named in one log line."""
+    deadline = time.monotonic() + timeout
+    complete = True
+    for node in nodes:
+        for publisher in list(node.publishers):
+            left = max(0.0, deadline - time.monotonic())
+            if not publisher.wait_for_all_acked(Duration(seconds=left)):
+                complete = False
+                node.get_logger().info(f"{publisher.topic_name}: readers have not acknowledged "
+                                       f"every sample after {timeout:g} s; exiting anyway")
+    return complete
 
 
 def node_main(factory: Callable[[Context, StopFlag], Node], node_name: str, executable: str,

@@ -32,7 +32,7 @@ COMMAND_FRAME = "base_link_frd"
 #: History depth of every per-step publisher and subscription.
 DATA_DEPTH = 1000
 DATA_QOS = QoSProfile(depth=DATA_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
-                      history=HistoryPolicy.KEEP_LAST, durability=DurabilityPolicy.VOLATILE)
+                      history=HistoryPolicy.KEEP_ALL, durability=DurabilityPolicy.VOLATILE)
 #: QoS depth of /diagnostics (1 Hz reports).
 DIAGNOSTICS_DEPTH = 10
 
