@@ -32,9 +32,11 @@ from fsw_plant.contract.units import from_si, gust_from_si, stamp_ns
 class BagSamples:
     """The sample topics of a recorded run, in bag order, paper's units.
 
-    ``stamps`` holds every sample topic's header stamps (ns) in bag order; ``x`` (states,
-    rows by /fsw/state message), ``u`` (surfaces, rad), ``gust_ft_s`` (ft/s, positive up)
-    and ``theta_c`` (rad/s) hold the values of /fsw/state, /fsw/surfaces, /fsw/gust and
+    ``stamps`` holds every sample topic's header stamps (ns) in bag order, each stamp once: a
+    sample the plant published again (a step re-sent while it waited for an answer) and the
+    answers to it are counted in ``repeats`` and kept once, the first. ``x`` (states, rows by
+    /fsw/state message), ``u`` (surfaces, rad), ``gust_ft_s`` (ft/s, positive up) and
+    ``theta_c`` (rad/s) hold the values of /fsw/state, /fsw/surfaces, /fsw/gust and
     /fsw/pitch_rate_command; ``types`` the message type of each topic in the bag.
     """
 
@@ -46,6 +48,7 @@ class BagSamples:
     u: np.ndarray
     gust_ft_s: np.ndarray
     theta_c: np.ndarray
+    repeats: dict[str, int]
 
     @property
     def t(self) -> np.ndarray:
@@ -83,13 +86,20 @@ def read_samples(bag: str | Path) -> BagSamples:
     stamps: dict[str, list[int]] = {topic: [] for topic in GRAPH_TOPICS}
     values: dict[str, list] = {topic: [] for topic in GRAPH_TOPICS}
     names: dict[str, tuple[str, ...]] = {}
+    seen: dict[str, set[int]] = {topic: set() for topic in GRAPH_TOPICS}
+    repeats = dict.fromkeys(GRAPH_TOPICS, 0)
     with AnyReader([Path(bag)], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
         types = {c.topic: c.msgtype for c in reader.connections}
         connections = [c for c in reader.connections if c.topic in GRAPH_TOPICS]
         for connection, _, raw in reader.messages(connections=connections):
             msg = reader.deserialize(raw, connection.msgtype)
             topic = connection.topic
-            stamps[topic].append(stamp_ns(msg.header.stamp.sec, msg.header.stamp.nanosec))
+            stamp = stamp_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
+            if stamp in seen[topic]:
+                repeats[topic] += 1
+                continue
+            seen[topic].add(stamp)
+            stamps[topic].append(stamp)
             if topic in ("/fsw/state", "/fsw/surfaces"):
                 names[topic] = tuple(msg.name)
                 values[topic].append(from_si(msg.name, msg.position))
@@ -102,4 +112,4 @@ def read_samples(bag: str | Path) -> BagSamples:
         types=types, states=names.get("/fsw/state", ()),
         x=np.array(values["/fsw/state"]), surfaces=names.get("/fsw/surfaces", ()),
         u=np.array(values["/fsw/surfaces"]), gust_ft_s=np.array(values["/fsw/gust"]),
-        theta_c=np.array(values["/fsw/pitch_rate_command"]))
+        theta_c=np.array(values["/fsw/pitch_rate_command"]), repeats=repeats)

@@ -45,6 +45,9 @@ SPECS = (
     ParamSpec("gust_timeout", 0.5, "lockstep: wall time the plant waits for the gust once the "
               "surfaces are in; then it flies on with no gust until one arrives", "s",
               0.001, 3600.0),
+    ParamSpec("join_grace", 1.0, "lockstep: wall time step 0 waits for a gust publisher to "
+              "appear, so that a gust node started with the plant flies from step 0", "s",
+              0.0, 60.0),
     ParamSpec("watchdog_steps", 3, "realtime: consecutive ticks without surfaces before the "
               "failsafe", "", 1, 1_000_000),
     ParamSpec("failsafe", "hold", "surfaces while the SAS is silent: hold (last applied) or "
@@ -69,7 +72,8 @@ SPECS = (
 def settings(v: dict[str, object]) -> PlantSettings:
     """The protocol settings of the parameter values ``v`` (by name, as ``SPECS`` reads them)."""
     return PlantSettings(mode=v["mode"], lockstep_timeout=v["lockstep_timeout"],
-                         gust_timeout=v["gust_timeout"], watchdog_steps=v["watchdog_steps"],
+                         gust_timeout=v["gust_timeout"], join_grace=v["join_grace"],
+                         watchdog_steps=v["watchdog_steps"],
                          failsafe=v["failsafe"], start_delay=v["start_delay"],
                          duration_ns=round(v["duration"] * 1e9))
 

@@ -24,12 +24,15 @@ the surfaces stamped t_k have arrived and, if a gust publisher exists, the gust 
 samples with other stamps are rejected (``past`` / ``future``). No surfaces within
 ``lockstep_timeout`` s of wall time: lockstep timeout (ERROR), the failsafe surfaces are held
 and sample k is published again every ``lockstep_timeout`` s until a SAS answers (the time
-reported is the time since sample k was first published). Surfaces in but no gust after
-``gust_timeout`` s: while a gust publisher is still matched the gust is late, not lost, and the
-plant keeps waiting (republishing sample k every ``lockstep_timeout`` s, which also serves a
-gust node that joined late); once no gust publisher is left (a killed node's endpoints vanish
-when its DDS participant's lease expires), the step is flown with no gust and the plant stops
-waiting for gusts until one arrives again (WARN). A late sample therefore never changes the
+reported is the time since sample k was first published). Step 0 waits up to ``join_grace`` s
+for a gust publisher to appear (a gust node started with the plant flies from step 0).
+Surfaces in but no gust after ``gust_timeout`` s: while a gust publisher is still matched the
+gust is late, not lost, and the plant keeps waiting (republishing sample k every
+``lockstep_timeout`` s, which also serves a gust node that joined late); once no gust
+publisher is left (a killed node's endpoints vanish when its DDS participant's lease expires),
+the step is flown with no gust and the plant stops waiting for gusts until one arrives again
+(WARN). A gust node that joins (or comes back) after the start is waited for from the step
+after its first answer. A late sample therefore never changes the
 flight; only a dead peer does.
 
 Realtime (``mode = realtime``): after the same start, every tick advances with the surfaces
@@ -58,6 +61,10 @@ from fsw_plant.sampled_plant import SURFACE_COLUMNS, SampledPlant
 MODES = ("lockstep", "realtime")
 #: Wall time between the plant's INFO status lines (waiting for peers, then running), s.
 STATUS_PERIOD_S = 5.0
+#: While no answer to step 0 has come, step 0 is published again this often (a peer that
+#: matched just after it went out gets it), s; after ``lockstep_timeout`` + STATUS_PERIOD_S
+#: without an answer it is a lockstep timeout like any other.
+START_REPUBLISH_S = 0.25
 FAILSAFES = ("hold", "neutral")
 SURFACES_TOPIC = "/fsw/surfaces"
 GUST_TOPIC = "/fsw/gust"
@@ -66,12 +73,15 @@ _SURFACE_INDEX = {name: i for i, name in enumerate(SURFACES)}
 
 @dataclass(frozen=True)
 class PlantSettings:
-    """Protocol settings: ``mode``, wall-time timeouts (s), ``watchdog_steps`` (ticks),
-    ``failsafe``, ``start_delay`` (s wall) and ``duration_ns`` (sim time, 0 = forever)."""
+    """Protocol settings: ``mode``, wall-time timeouts (s), ``join_grace`` (s wall: step 0
+    waits this long for a gust publisher to appear, so that a gust node started with the plant
+    flies from step 0), ``watchdog_steps`` (ticks), ``failsafe``, ``start_delay`` (s wall) and
+    ``duration_ns`` (sim time, 0 = forever)."""
 
     mode: str = "lockstep"
     lockstep_timeout: float = 1.0
     gust_timeout: float = 0.5
+    join_grace: float = 1.0
     watchdog_steps: int = 3
     failsafe: str = "hold"
     start_delay: float = 0.2
@@ -143,7 +153,7 @@ class PlantProtocol:
         self.started_at = self.finished_at = now
         self._created = now
         self._waiting_for: tuple[str, ...] = ()
-        self._status_at = now
+        self._status_at = self._start_said = now
         self._status_k = 0
         self._ready_since: float | None = None
         self._last_publish = self._step_since = now
@@ -217,11 +227,12 @@ class PlantProtocol:
             return []
         t_ns = stamp_to_ns(sec, nanosec)
         actions: list[Action] = []
-        if not isinstance(t_ns, Rejection) and self.gust_lost and t_ns < self.t_ns:
-            # A restarted gust node answers a step the plant already flew without gust: the
-            # source is back (not a bad sample); the next step waits for its gust again.
-            self.gust_lost = False
-            return [Log("info", f"gust back at step {self.k}")]
+        if not isinstance(t_ns, Rejection) and t_ns < self.t_ns and (
+                self.gust_lost or not self._gust_known):
+            # A gust node that joined (or came back) answers a step the plant already flew
+            # without gust: not a bad sample; the next step waits for its gust.
+            self.gust_lost, self._gust_known = False, True
+            return [Log("info", f"a gust source joined at step {self.k}")]
         if not isinstance(t_ns, Rejection) and self.settings.mode == "lockstep" \
                 and self.started:
             problem = lockstep_stamp(t_ns, self.t_ns)
@@ -307,6 +318,16 @@ class PlantProtocol:
             return [*actions, Log("info", f"gust for t = {self.t_ns * 1e-9:.6f} s late by "
                                           f"{waited:.3f} s (its publisher is alive): step "
                                           f"{self.k} published again"), self._publish(again=True)]
+        if self.k == 0 and not self.recoveries and not self.failsafe_active:
+            # Starting: a SAS or gust node that matched after step 0 went out gets it again.
+            if now - self._last_publish < START_REPUBLISH_S:
+                return actions
+            if now - self._start_said >= STATUS_PERIOD_S:
+                self._start_said = now
+                actions.append(Log("info", f"no answer to step 0 yet after {waited:.1f} s: "
+                                           f"publishing it again every {START_REPUBLISH_S:g} s"))
+            if waited < self.settings.lockstep_timeout + STATUS_PERIOD_S:
+                return [*actions, self._publish(again=True)]
         if now - self._last_publish < self.settings.lockstep_timeout:
             return actions
         self.timeouts += 1
@@ -323,6 +344,8 @@ class PlantProtocol:
             if not self.gust_lost and self.gust_source():
                 self._gust_known = True
                 return []
+            if self.k == 0 and self.clock() - self._step_since < self.settings.join_grace:
+                return []            # a gust node starting with the plant may appear yet
             if self._gust_known and not self.gust_lost:
                 self.gust_lost = True
                 self.gust_losses += 1

@@ -79,6 +79,9 @@ def specs() -> tuple[ParamSpec, ...]:
                   "switch at once", "s", 0.0, 3600.0),
         ParamSpec("command_timeout", 0.5, "wall time a sample waits for its pitch-rate "
                   "command", "s", 1e-3, 3600.0),
+        ParamSpec("join_grace", 1.0, "wall time the first sample waits for a pitch-rate "
+                  "command publisher to appear, so that a gust node started with the SAS "
+                  "commands from the first step", "s", 0.0, 60.0),
         ParamSpec("future_horizon", 1.0, "refuse samples stamped more than this after the "
                   "last accepted one", "s", 1e-6, 1e6),
         ParamSpec("dt", 0.001, "the plant's sample time (for the rate limits)", "s", 1e-5,
@@ -100,7 +103,8 @@ def _frozen_plant(velocity_ft_s: float) -> LinearModel:
 
 
 def _settings(v: dict[str, object]) -> SasSettings:
-    return SasSettings(command_timeout=v["command_timeout"], blend_time=v["blend_time"],
+    return SasSettings(command_timeout=v["command_timeout"], join_grace=v["join_grace"],
+                       blend_time=v["blend_time"],
                        dt=v["dt"], limits=ActuatorLimits(position=v["limits.position"],
                                                          rate=v["limits.rate"]),
                        clip=v["limits.enabled"], future_horizon=v["future_horizon"])

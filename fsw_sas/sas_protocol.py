@@ -19,7 +19,9 @@ participant's lease expires) it is answered with theta_c = 0 and the SAS stops w
 commands until one arrives again (WARN); while a publisher is still matched the command is
 late, not lost, and the sample keeps waiting (the plant publishes the step again). A late
 command therefore never changes the flight; only a dead gust node does. Without a command
-publisher theta_c = 0.
+publisher theta_c = 0; the first sample waits up to ``join_grace`` s for one to appear (a gust
+node started with the SAS commands from the first step), unless a newer sample comes first
+(a realtime plant does not wait).
 
 Stamps (``fsw_plant.contract.checks.StampTracker``): the first sample may carry any stamp
 >= 0 (a SAS may join a running plant); later samples and commands are refused more than
@@ -71,10 +73,12 @@ class Log:
 
 @dataclass(frozen=True)
 class SasSettings:
-    """``command_timeout`` (s wall), ``blend_time`` (s of sample time), ``dt`` (the plant's,
+    """``command_timeout`` (s wall), ``join_grace`` (s wall: the first sample waits this long
+    for a command publisher to appear), ``blend_time`` (s of sample time), ``dt`` (the plant's,
     s, for the rate limits), ``limits`` and ``clip`` (apply them), ``future_horizon`` (s)."""
 
     command_timeout: float = 0.5
+    join_grace: float = 1.0
     blend_time: float = 0.5
     dt: float = 0.001
     limits: ActuatorLimits | None = None
@@ -107,6 +111,8 @@ class SasProtocol:
         self.blends = 0
         self.command_lost = False
         self.command_losses = 0
+        self._command_known = False
+        self._joining = True
 
     # -- gains -----------------------------------------------------------------------------
     @property
@@ -187,9 +193,16 @@ class SasProtocol:
         for old in [s for s in self._commands if s < t_ns]:
             del self._commands[old]
         y = self._selected(names, values)
+        if self._pending is not None and self._pending[0] < t_ns:
+            # The plant moved on without the answer (realtime): no joining wait any more.
+            self._joining = False
         theta_c = self._commands.pop(t_ns, None)
         if theta_c is None:
-            if not self.command_lost and self.command_source():
+            source = self.command_source()
+            self._command_known |= source
+            joining = self._joining and not self._command_known and self.answered == 0 \
+                and self.settings.join_grace > 0.0
+            if not self.command_lost and (source or joining):
                 if self._pending is None or self._pending[0] != t_ns:
                     self._pending_since = self.clock()
                 self._pending = (t_ns, sec, nanosec, y)
@@ -204,6 +217,7 @@ class SasProtocol:
         if isinstance(verdict, Rejection):
             return self.reject(self.command_topic, verdict)
         actions: list = []
+        self._command_known = True
         if self.command_lost:
             self.command_lost = False
             actions.append(Log("info", "pitch-rate commands are back"))
@@ -221,7 +235,15 @@ class SasProtocol:
         if self._pending is None:
             return []
         waited = self.clock() - self._pending_since
-        if waited < self.settings.command_timeout or self.command_source():
+        if self.command_source():
+            self._command_known = True
+            return []                 # late, its publisher alive: keep waiting
+        if not self._command_known:   # none yet: one starting with the SAS may appear
+            if waited < self.settings.join_grace:
+                return []
+            pending, self._pending = self._pending, None
+            return self._answer(*pending, 0.0)
+        if waited < self.settings.command_timeout:
             return []
         pending, self._pending = self._pending, None
         self.command_lost = True

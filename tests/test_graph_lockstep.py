@@ -130,7 +130,8 @@ def test_lockstep_timeout_reported_without_sas(ros_context):
         while not plant.protocol.started and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
         assert plant.protocol.started
-        deadline = time.monotonic() + 5.0
+        # Step 0 is published again quietly for lockstep_timeout + 5 s before it times out.
+        deadline = time.monotonic() + 10.0
         while plant.protocol.timeouts == 0 and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
         deadline = time.monotonic() + 1.0

@@ -168,12 +168,15 @@ def test_departure_stops_integration(ros_context):
     plant = PlantNode(ros_context, parameter_overrides=[Parameter("initial_state", value=X0)])
     sas = SasNode(ros_context, parameter_overrides=[
         Parameter("gains.G_y", value=[0.0] * 4), Parameter("gains.G_thetac", value=[0.0])])
-    states: list[np.ndarray] = []
+    by_stamp: dict[int, np.ndarray] = {}
     local = Local(ros_context, plant, sas)
-    from node_graph import QOS
+    from node_graph import QOS, stamp_of
     from sensor_msgs.msg import JointState
-    local.listener.create_subscription(JointState, "/fsw/state",
-                                       lambda m: states.append(np.array(m.position)), QOS)
+    # One state per step (a step published again while the plant waited counts once).
+    local.listener.create_subscription(
+        JointState, "/fsw/state",
+        lambda m: by_stamp.setdefault(stamp_of(m), np.array(m.position)), QOS)
+    states = by_stamp.values()
     try:
         assert local.until(lambda: bool(plant.protocol.departed), 30.0), "no departure"
         k = plant.protocol.k
@@ -184,7 +187,8 @@ def test_departure_stops_integration(ros_context):
     assert "departure at t =" in plant.protocol.departed and "exceeds" in plant.protocol.departed
     assert plant.protocol.k == k and len(states) == k + 1
     assert all(np.all(np.isfinite(x)) for x in states)
-    assert abs(states[-1][1]) <= np.radians(30.0) and abs(states[-1][3]) <= 5.0
+    last = by_stamp[max(by_stamp)]
+    assert abs(last[1]) <= np.radians(30.0) and abs(last[3]) <= 5.0
     assert local.errors("fsw_plant")[-1].message == plant.protocol.departed
 
 

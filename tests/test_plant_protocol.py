@@ -38,7 +38,8 @@ class World:
 
 def make(world: World, **settings) -> PlantProtocol:
     plant = SampledPlant(1000.0, DT, x0=np.array([0.0, 0.01, 0.0, 0.0, 0.0, 0.0]))
-    values = {"start_delay": 0.2, "lockstep_timeout": 1.0, "gust_timeout": 0.5, **settings}
+    values = {"start_delay": 0.2, "lockstep_timeout": 1.0, "gust_timeout": 0.5,
+              "join_grace": 0.0, **settings}
     return PlantProtocol(plant, PlantSettings(**values), world.clock, lambda: world.missing,
                          lambda: world.gust)
 
@@ -300,7 +301,55 @@ def test_a_restarted_gust_node_answering_a_flown_step_brings_the_gust_back():
     surfaces(protocol, 2)                        # flown at once, no gust
     world.gust = True                            # a new gust node answers state 2, too late
     actions = gust(protocol, 2, 3.0)
-    assert kinds(actions) == [Log] and "gust back" in actions[0].text
+    assert kinds(actions) == [Log] and "gust source joined" in actions[0].text
     assert not protocol.gust_lost and protocol.rejections.total == 0
     assert surfaces(protocol, 3) == []           # waits for the gust of step 3 again
     assert gust(protocol, 3, 4.0) == [Publish(4)]
+
+
+def test_step_zero_waits_the_join_grace_for_a_gust_node_starting_with_the_plant():
+    world = World()
+    protocol = started(world, join_grace=1.0)
+    assert surfaces(protocol, 0) == []           # no gust source yet: wait
+    world.now += 0.5
+    assert protocol.on_tick() == []
+    world.gust = True                            # the gust node appears within the grace
+    assert protocol.on_tick() == []
+    assert gust(protocol, 0, 2.0) == [Publish(1)]
+    assert protocol.plant.v_held[2] == 2.0
+
+
+def test_without_a_gust_node_step_zero_flies_after_the_join_grace():
+    world = World()
+    protocol = started(world, join_grace=1.0)
+    surfaces(protocol, 0)
+    world.now += 0.9
+    assert protocol.on_tick() == []
+    world.now += 0.2
+    assert protocol.on_tick() == [Publish(1)] and not protocol.gust_lost
+    assert surfaces(protocol, 1) == [Publish(2)]     # later steps do not wait
+    world.gust = True                                # a gust node joins late: not an error
+    joined = gust(protocol, 1, 1.0)
+    assert [a.level for a in joined] == ["info"] and protocol.rejections.total == 0
+    assert surfaces(protocol, 2) == []               # and is waited for from now on
+
+
+def test_an_unanswered_step_zero_is_published_again_quietly_then_times_out():
+    world = World()
+    protocol = started(world)                       # lockstep_timeout 1 s
+    republished, logs = 0, []
+    for _ in range(int(6.0 / 0.05)):                # 6 s of 50 ms watchdog ticks
+        world.now += 0.05
+        for action in protocol.on_tick():
+            republished += action == Publish(0)
+            if isinstance(action, Log):
+                logs.append(action)
+    assert republished >= 20 and protocol.timeouts == 0 and not protocol.failsafe_active
+    assert {a.level for a in logs} == {"info"}
+    assert any("no answer to step 0 yet" in a.text for a in logs)
+    actions = []
+    for _ in range(30):                             # past lockstep_timeout + 5 s: a timeout
+        world.now += 0.05
+        actions += protocol.on_tick()
+    assert protocol.timeouts == 1 and protocol.failsafe_active
+    assert any(isinstance(a, Log) and a.level == "error" for a in actions)

@@ -29,6 +29,7 @@ class World:
 
 
 def make(law: ControlLaw, world: World, **settings) -> SasProtocol:
+    settings = {"join_grace": 0.0, **settings}
     return SasProtocol(law, SasSettings(**settings), "/fsw/measurements",
                        "/fsw/pitch_rate_command", world.clock, lambda: world.commands)
 
@@ -149,3 +150,32 @@ def test_commands_beyond_the_limits_are_counted_and_clipped_with_clip(law):
     assert abs(counting.u_prev[0]) > np.radians(60.0) * 0.001
     assert abs(clipping.u_prev[0]) == pytest.approx(np.radians(60.0) * 0.001)
     assert counting.status() == ("warn", "surface saturation on 1 commands")
+
+
+def test_the_first_sample_waits_the_join_grace_for_a_command_publisher(law):
+    world = World()
+    world.commands = False
+    protocol = make(law, world, join_grace=1.0)
+    assert sample(protocol, 0) == []
+    world.now += 0.5
+    assert protocol.on_tick() == []
+    world.commands = True                         # the gust node appears within the grace
+    (answer,) = command(protocol, 0, 0.02)
+    assert answer.u == law.command(np.array(y_of(0)), np.zeros(1), 0.02).tolist()
+    lone = make(law, World(), join_grace=1.0)
+    lone.command_source = lambda: False
+    assert sample(lone, 0) == []
+    lone.clock = lambda: 100.0                    # past the grace: flown with theta_c = 0
+    assert len(lone.on_tick()) == 1 and not lone.command_lost
+    assert len(sample(lone, 1)) == 1              # later samples do not wait
+
+
+def test_a_realtime_plant_ends_the_join_grace_with_its_next_sample(law):
+    world = World()
+    world.commands = False
+    protocol = make(law, world, join_grace=1.0)
+    assert sample(protocol, 0) == []              # waits for a command publisher ...
+    world.now += 0.005
+    (answer,) = sample(protocol, 1)               # ... until the plant moves on by itself
+    assert answer.nanosec == DT_NS and protocol.answered == 1
+    assert len(sample(protocol, 2)) == 1

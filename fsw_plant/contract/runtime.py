@@ -32,9 +32,12 @@ from rclpy.task import Future
 from fsw_plant.contract.param_spec import ParamSpec, help_text
 
 EXECUTORS = ("events", "single")
-#: How long a stopping process waits for its reliable readers to acknowledge what it
-#: published (a recorder in another process that fell behind catches up), s.
-ACK_TIMEOUT_S = 10.0
+#: How long a process that finished its work (the plant at its duration) waits for its reliable
+#: readers to acknowledge what it published, s: a recorder in another process that fell
+#: behind catches up before the samples it lacks go away with the process.
+ACK_TIMEOUT_S = 20.0
+#: The same wait after SIGINT/SIGTERM, s: every process exits within 2 s of a signal.
+SIGNAL_ACK_TIMEOUT_S = 0.5
 #: Longest drain of a stopping reader's backlog (see ``run``), s: every process exits within
 #: 2 s of SIGINT/SIGTERM.
 DRAIN_LIMIT_S = 1.5
@@ -83,8 +86,12 @@ class StopFlag:
     def __init__(self) -> None:
         self._event = threading.Event()
         self.future: Future = Future()
+        self.by_signal = False
 
-    def set(self) -> None:
+    def set(self, by_signal: bool = False) -> None:
+        """Ask the process to stop (``by_signal``: SIGINT/SIGTERM, which wants a quick exit;
+        else a node finished its work, and its readers are given time to catch up)."""
+        self.by_signal |= by_signal
         self._event.set()
         if not self.future.done():
             self.future.set_result(True)
@@ -134,7 +141,7 @@ def run(factories: Sequence[Callable[[Context, StopFlag], Node]], executor_kind:
     """
     context = init_context(args)
     stop = StopFlag()
-    previous = {s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT,
+    previous = {s: signal.signal(s, lambda *_: stop.set(by_signal=True)) for s in (signal.SIGINT,
                                                                    signal.SIGTERM)}
     nodes: list[Node] = []
     try:
@@ -151,7 +158,7 @@ def run(factories: Sequence[Callable[[Context, StopFlag], Node]], executor_kind:
         if drain > 0.0:
             drain_executor(executor, drain, progress)
             executor.shutdown(timeout_sec=2.0)
-        wait_for_readers(nodes)
+        wait_for_readers(nodes, SIGNAL_ACK_TIMEOUT_S if stop.by_signal else ACK_TIMEOUT_S)
     finally:
         for node in nodes:
             node.destroy_node()
