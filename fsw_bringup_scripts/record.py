@@ -75,7 +75,7 @@ STORAGE_PLUGINS = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
 #: History depth of the recorder's subscriptions: the graph's own (deep, so bursts are kept).
 SUBSCRIPTION_DEPTH = topics.DATA_DEPTH
 #: On a stop, the recorder keeps taking what its subscriptions still hold until nothing has
-#: come for this long (at most 1.5 s in all), s. A recorder far behind a fast graph catches up
+#: come for this long (at most 1 s in all), s. A recorder far behind a fast graph catches up
 #: while it runs: stop it once its /diagnostics counts no longer grow.
 DRAIN_QUIET_S = 0.25
 #: Default period of pushing written messages to the operating system, s (steady time).

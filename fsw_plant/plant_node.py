@@ -71,7 +71,8 @@ class PlantNode(Node):
             aircraft=load_aircraft(v["aircraft_file"] or None),
             parameters=load_parameters(v["parameters_file"] or None))
         self.protocol = PlantProtocol(self.plant, plant_params.settings(v), time.monotonic,
-                                      self._missing_peers, self._gust_source, self._peers)
+                                      self._missing_peers, self._gust_source, self._peers,
+                                      self._topic_publishers)
         self.add_on_set_parameters_callback(params.on_set(plant_params.SPECS))
         self.add_post_set_parameters_callback(self._apply)
         self._state_writer = JointStateWriter(self.plant.states)
@@ -171,6 +172,10 @@ class PlantNode(Node):
         outside = sum(bytes(info.endpoint_gid[:12]) not in own
                       for info in self.get_subscriptions_info_by_topic(topics.STATE))
         return min(outside, self._pub_state.get_subscription_count())
+
+    def _topic_publishers(self, topic: str) -> list[str]:
+        """The nodes publishing ``topic`` (one name per publisher)."""
+        return sorted(i.node_name for i in self.get_publishers_info_by_topic(topic))
 
     def _peers(self) -> str:
         """The nodes on the other ends of the loop's topics, for the start line."""

@@ -143,10 +143,17 @@ class PlantProtocol:
     def __init__(self, plant: SampledPlant, settings: PlantSettings,
                  clock: Callable[[], float], missing_peers: Callable[[], list[str]],
                  gust_source: Callable[[], bool],
-                 peers: Callable[[], str] = lambda: "") -> None:
+                 peers: Callable[[], str] = lambda: "",
+                 publishers: Callable[[str], list[str]] = lambda topic: []) -> None:
         self.plant, self.settings = plant, settings
         self.clock, self.missing_peers, self.gust_source = clock, missing_peers, gust_source
-        self.peers = peers
+        self.peers, self.publishers = peers, publishers
+        # One answer per step: what the last step flew on, by topic, and while two sources
+        # answer, the distinct answers to the current step.
+        self._flown: dict[str, tuple[int, tuple]] = {}
+        self.ambiguous = ""
+        self._answers: dict[str, set[tuple]] = {SURFACES_TOPIC: set(), GUST_TOPIC: set()}
+        self._conflict: dict[str, int] = {}
         self.dt_ns = round(plant.dt * 1e9)
         now = clock()
         self.started = self.finished = False
@@ -160,6 +167,8 @@ class PlantProtocol:
         self._published_at: dict[int, float] = {}
         self._surfaces: np.ndarray | None = None
         self._gust: float | None = None
+        self._surface_answer: tuple = ()
+        self._gust_answer: float | None = None
         self.timeouts = self.missed = self.late = self._missed_in_row = 0
         self.latencies = LatencyHistogram()
         self.rejections = RejectionLog((SURFACES_TOPIC, GUST_TOPIC))
@@ -214,12 +223,47 @@ class PlantProtocol:
                 return []
             self._surfaces = self._surface_vector(names, values)
             return []
+        answer = (tuple(names), tuple(values))
+        second = self._second_answer(SURFACES_TOPIC, t_ns, answer)
+        if second is not None:
+            return second
         problem = lockstep_stamp(t_ns, self.t_ns)
         if problem is not None:
             return self.reject(SURFACES_TOPIC, problem)
+        if self.ambiguous:
+            self._answers[SURFACES_TOPIC].add(answer)
+            return []
         actions = self._recover() if self.failsafe_active else []
         self._surfaces = self._surface_vector(names, values)
+        self._surface_answer = answer
         return actions + self._try_advance()
+
+    def _second_answer(self, topic: str, t_ns: int, answer: tuple) -> list[Action] | None:
+        """None, or what to do with an answer for the step just flown: the same answer again
+        (to a step published again) is dropped quietly; a different one is refused as past
+        (a stray sample), and when the next step gets a different second answer too, a second
+        source answers on ``topic``: lockstep stops advancing until one is left."""
+        flown = self._flown.get(topic)
+        if flown is None or flown[0] != t_ns:
+            return None
+        if flown[1] == answer:
+            return []
+        if self.ambiguous:
+            return []
+        step = t_ns // self.dt_ns
+        repeated = self._conflict.get(topic) == step - 1
+        self._conflict[topic] = step
+        if not repeated:
+            problem = lockstep_stamp(t_ns, self.t_ns)
+            return self.reject(topic, Rejection("past", f"{problem.reason if problem else ''}; "
+                                                "it differs from the answer flown (a second "
+                                                "source?)"))
+        names = self.publishers(topic)
+        self.ambiguous = (f"two sources answer on {topic}: step {self.k - 1} got two different "
+                          f"answers; publishers {', '.join(names) or 'unknown'}; lockstep holds "
+                          f"step {self.k} until one source is left")
+        self._answers = {SURFACES_TOPIC: set(), GUST_TOPIC: set()}
+        return [Log("error", self.ambiguous), Report()]
 
     def on_gust(self, sec: int, nanosec: int, gust_ft_s: float) -> list[Action]:
         """A well-formed gust sample (vertical gust, ft/s, positive up)."""
@@ -235,10 +279,18 @@ class PlantProtocol:
             return [Log("info", f"a gust source joined at step {self.k}")]
         if not isinstance(t_ns, Rejection) and self.settings.mode == "lockstep" \
                 and self.started:
+            second = self._second_answer(GUST_TOPIC, t_ns, gust_ft_s)
+            if second is not None:
+                return second
             problem = lockstep_stamp(t_ns, self.t_ns)
             t_ns = t_ns if problem is None else problem
         if isinstance(t_ns, Rejection):
             return self.reject(GUST_TOPIC, t_ns)
+        if self.settings.mode == "lockstep" and self.started:
+            if self.ambiguous:
+                self._answers[GUST_TOPIC].add(gust_ft_s)
+                return []
+            self._gust_answer = gust_ft_s
         self._gust_known = True
         if self.gust_lost:
             self.gust_lost = False
@@ -307,6 +359,8 @@ class PlantProtocol:
         now = self.clock()
         actions = self._status(now)
         waited = now - self._step_since
+        if self.ambiguous:
+            return actions + self._resolve(now)
         if self._surfaces is not None:
             if waited < self.settings.gust_timeout:
                 return actions
@@ -336,6 +390,24 @@ class PlantProtocol:
         return [*actions, Log("error", self.timeout_reason),
                 *self._enter_failsafe(self.timeout_reason), Report(), self._publish(again=True)]
 
+    def _resolve(self, now: float) -> list[Action]:
+        """While two sources answer: every ``lockstep_timeout`` s, fly the step if the answers
+        since the last publish agree (one source left), else publish the step again."""
+        if now - self._last_publish < self.settings.lockstep_timeout:
+            return []
+        surfaces, gusts = self._answers[SURFACES_TOPIC], self._answers[GUST_TOPIC]
+        self._answers = {SURFACES_TOPIC: set(), GUST_TOPIC: set()}
+        if len(surfaces) != 1 or len(gusts) > 1:
+            return [self._publish(again=True)]
+        self.ambiguous = ""
+        names, values = next(iter(surfaces))
+        self._surfaces = self._surface_vector(names, values)
+        self._surface_answer = (names, values)
+        if gusts:
+            self._gust = self._gust_answer = next(iter(gusts))
+        return [Log("info", f"one source answers again: lockstep goes on from step {self.k}"),
+                *self._try_advance()]
+
     def _try_advance(self) -> list[Action]:
         if self._surfaces is None:
             return []
@@ -354,7 +426,10 @@ class PlantProtocol:
                                               "until one arrives"))
             self._gust = 0.0
         surfaces, gust = self._surfaces, self._gust
-        self._surfaces = self._gust = None
+        self._flown = {SURFACES_TOPIC: (self.t_ns, self._surface_answer)}
+        if self._gust_answer is not None:
+            self._flown[GUST_TOPIC] = (self.t_ns, self._gust_answer)
+        self._surfaces = self._gust = self._gust_answer = None
         return actions + self._advance(surfaces, gust)
 
     # -- realtime --------------------------------------------------------------------------
@@ -442,6 +517,8 @@ class PlantProtocol:
         interval for the counts that say WARN once."""
         if self.departed:
             level, message = "error", self.departed
+        elif self.ambiguous:
+            level, message = "error", self.ambiguous
         elif self.failsafe_active:
             level, message = "error", f"failsafe {self.settings.failsafe}: {self.timeout_reason}"
         elif self.timeouts and not self.recoveries:
@@ -476,6 +553,7 @@ class PlantProtocol:
             "finished": self.finished, "failsafe_active": self.failsafe_active,
             "failsafe_recoveries": len(self.recoveries), "gust_lost": self.gust_lost,
             "gust_losses": self.gust_losses, "departed": self.departed or "no",
+            "ambiguous_sources": self.ambiguous or "no",
             "limits_enabled": self.plant.limits is not None,
             "position_limited_steps": self.position_limited_steps,
             "rate_limited_steps": self.rate_limited_steps,

@@ -134,9 +134,10 @@ def test_stamps_other_than_the_current_step_are_rejected():
     world = World()
     protocol = started(world)
     surfaces(protocol, 0)
+    surfaces(protocol, 1)
     for k, kind in ((0, "past"), (5, "future")):
         actions = surfaces(protocol, k)
-        assert kinds(actions) == [Log] and kind in actions[0].text and protocol.k == 1
+        assert kinds(actions) == [Log] and kind in actions[0].text and protocol.k == 2
     assert protocol.rejections.by_kind("/fsw/surfaces") == {
         "malformed": 0, "non_finite": 0, "negative_time": 0, "past": 1, "future": 1}
     bad = protocol.on_surfaces(0, 2_000_000_000, ("canard",), (0.0,))
@@ -353,3 +354,39 @@ def test_an_unanswered_step_zero_is_published_again_quietly_then_times_out():
         actions += protocol.on_tick()
     assert protocol.timeouts == 1 and protocol.failsafe_active
     assert any(isinstance(a, Log) and a.level == "error" for a in actions)
+
+
+def test_the_same_answer_again_to_a_step_published_twice_is_dropped_quietly():
+    world = World()
+    protocol = started(world)
+    surfaces(protocol, 0, canard=0.002)
+    assert surfaces(protocol, 0, canard=0.002) == [] and protocol.rejections.total == 0
+    assert not protocol.ambiguous
+
+
+def test_two_sources_hold_the_loop_until_one_is_left():
+    world = World()
+    protocol = make(world)
+    protocol.publishers = lambda topic: ["fsw_sas", "fsw_sas_2"]
+    world.missing = []
+    protocol.on_tick()
+    world.now += 0.2
+    protocol.on_tick()
+    assert surfaces(protocol, 0, canard=0.001) == [Publish(1)]
+    stray = surfaces(protocol, 0, canard=0.005)         # a second answer to step 0: refused
+    assert kinds(stray) == [Log] and "second source?" in stray[0].text
+    assert not protocol.ambiguous and protocol.rejections.by_kind("/fsw/surfaces")["past"] == 1
+    assert surfaces(protocol, 1, canard=0.001) == [Publish(2)]
+    actions = surfaces(protocol, 1, canard=0.005)       # step 1 too: a second SAS answers
+    assert kinds(actions) == [Log, Report] and actions[0].level == "error"
+    assert "publishers fsw_sas, fsw_sas_2" in protocol.ambiguous
+    assert protocol.status() == ("error", protocol.ambiguous)
+    for canard in (0.001, 0.004):                       # both answer step 2: it is held
+        assert surfaces(protocol, 2, canard=canard) == []
+    world.now += 1.0
+    assert protocol.on_tick() == [Publish(2)] and protocol.k == 2
+    assert surfaces(protocol, 2, canard=0.001) == []    # one source is left
+    world.now += 1.0
+    actions = protocol.on_tick()
+    assert kinds(actions) == [Log, Publish] and actions[-1] == Publish(3)
+    assert not protocol.ambiguous and protocol.plant.held_surfaces()[1] == 0.001

@@ -37,10 +37,10 @@ EXECUTORS = ("events", "single")
 #: behind catches up before the samples it lacks go away with the process.
 ACK_TIMEOUT_S = 20.0
 #: The same wait after SIGINT/SIGTERM, s: every process exits within 2 s of a signal.
-SIGNAL_ACK_TIMEOUT_S = 0.5
+SIGNAL_ACK_TIMEOUT_S = 0.3
 #: Longest drain of a stopping reader's backlog (see ``run``), s: every process exits within
 #: 2 s of SIGINT/SIGTERM.
-DRAIN_LIMIT_S = 1.5
+DRAIN_LIMIT_S = 1.0
 #: The environment variable through which Fast DDS (2.x, as in Jazzy) reads XML profiles.
 DDS_PROFILE_VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"
 
