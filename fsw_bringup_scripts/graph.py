@@ -33,9 +33,11 @@ from fsw_sas.sas_node import SasNode
 
 @dataclass
 class GraphConfig:
-    """What to run: plant settings (paper's units), the SAS's law, an optional injector."""
+    """What to run: plant settings (paper's units; ``velocity_profile`` as the plant's
+    parameter, [t0, v0, t1, v1, ...] s and ft/s), the SAS's law, an optional injector."""
 
     velocity_ft_s: float = 1000.0
+    velocity_profile: list[float] = field(default_factory=list)
     flexible: bool = True
     dt: float = 0.001
     duration: float = 3.0
@@ -61,6 +63,8 @@ class GraphConfig:
             "lockstep_timeout": float(self.lockstep_timeout),
             "expect_gust": self.gust_source,
             "min_state_subscribers": int(self.min_state_subscribers)}
+        if self.velocity_profile:
+            values["velocity_profile"] = [float(v) for v in self.velocity_profile]
         if self.initial_state:
             values["initial_state"] = [float(v) for v in self.initial_state]
         return [Parameter(k, value=v) for k, v in values.items()]

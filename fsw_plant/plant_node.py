@@ -7,7 +7,9 @@ fsw_plant.contract.units). The stepping rules (lockstep and realtime start, time
 failsafe, gust loss, missed and late samples, departure) are the protocol object's; this node
 checks the form of each sample (decoding, names, arrays, frame), turns messages and timers into
 the protocol's events and carries out its actions. Parameters: ``SPECS`` (``--help`` lists
-them); ``velocity_ft_s`` re-linearizes and re-discretizes at run time, the state kept.
+them); ``velocity_ft_s`` re-linearizes and re-discretizes at run time, the state kept;
+``velocity_profile`` flies an airspeed against sim time instead (``fsw_plant.sampled_plant``),
+published on ``/fsw/airspeed`` at every step while subscribed.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import Vector3Stamped
+from geometry_msgs.msg import TwistStamped, Vector3Stamped
 from rclpy.context import Context
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -29,11 +31,12 @@ from fsw_plant.contract import params, topics
 from fsw_plant.contract.checks import Rejection, check_finite, check_joint_arrays, check_names
 from fsw_plant.contract.diagnostics import diagnostic_array
 from fsw_plant.contract.runtime import StopFlag, node_main
-from fsw_plant.contract.units import from_si, gust_from_si, split_ns, to_si
+from fsw_plant.contract.units import airspeed_to_si, from_si, gust_from_si, split_ns, to_si
 from fsw_plant.contract.wire import (
     JointStateReader,
     JointStateWriter,
     VectorReader,
+    VectorWriter,
     WireError,
     encode_clock,
 )
@@ -69,20 +72,23 @@ class PlantNode(Node):
             x0=np.array(v["initial_state"]) if v["initial_state"] else None,
             limits=plant_params.limits(v), bounds=plant_params.bounds(v),
             aircraft=load_aircraft(v["aircraft_file"] or None),
-            parameters=load_parameters(v["parameters_file"] or None))
+            parameters=load_parameters(v["parameters_file"] or None),
+            profile=plant_params.profile(v))
         self.protocol = PlantProtocol(self.plant, plant_params.settings(v), time.monotonic,
                                       self._missing_peers, self._gust_source, self._peers,
                                       self._topic_publishers)
-        self.add_on_set_parameters_callback(params.on_set(plant_params.SPECS))
+        self.add_on_set_parameters_callback(params.on_set(plant_params.SPECS, self._together))
         self.add_post_set_parameters_callback(self._apply)
         self._state_writer = JointStateWriter(self.plant.states)
         self._meas_writer = JointStateWriter(self.plant.outputs)
+        self._airspeed_writer = VectorWriter(6, topics.AIRSPEED_FRAME)
         self._surfaces_reader, self._gust_reader = JointStateReader(), VectorReader(3)
         self._surface_names: tuple[str, ...] | None = None
         qos = topics.DATA_QOS
         self._pub_clock = self.create_publisher(Clock, topics.CLOCK, qos)
         self._pub_state = self.create_publisher(JointState, topics.STATE, qos)
         self._pub_meas = self.create_publisher(JointState, topics.MEASUREMENTS, qos)
+        self._pub_airspeed = self.create_publisher(TwistStamped, topics.AIRSPEED, qos)
         self._pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS,
                                                topics.DIAGNOSTICS_DEPTH)
         self._surfaces_sub = self.create_subscription(JointState, topics.SURFACES,
@@ -94,6 +100,11 @@ class PlantNode(Node):
         self._step_timers = [self.create_timer(period, lambda: self._do(self.protocol.on_tick()))]
 
     # -- events ----------------------------------------------------------------------------
+    def _together(self, changes: dict[str, object]) -> str:
+        if "velocity_ft_s" in changes and self.plant.profile is not None:
+            return "velocity_ft_s cannot change while velocity_profile sets the airspeed"
+        return ""
+
     def _apply(self, parameters: list[Parameter]) -> None:
         v = params.read_all(self, plant_params.SPECS)
         if any(p.name == "velocity_ft_s" for p in parameters):
@@ -151,7 +162,8 @@ class PlantNode(Node):
         if (self.expect_gust and gusts == 0) or gusts < self.count_publishers(topics.GUST):
             missing.append(f"a matched {topics.GUST} publisher (the gust node)")
         for publisher, topic in ((self._pub_state, topics.STATE),
-                                 (self._pub_meas, topics.MEASUREMENTS)):
+                                 (self._pub_meas, topics.MEASUREMENTS),
+                                 (self._pub_airspeed, topics.AIRSPEED)):
             matched, discovered = publisher.get_subscription_count(), self.count_subscribers(topic)
             if matched < discovered:
                 missing.append(f"the discovered {topic} subscribers matched ({matched} of "
@@ -232,6 +244,9 @@ class PlantNode(Node):
         if self._pub_clock.get_subscription_count() > 0:
             self._pub_clock.publish(encode_clock(sec, nanosec))
         plant = self.plant
+        if self._pub_airspeed.get_subscription_count() > 0:
+            self._pub_airspeed.publish(self._airspeed_writer.encode(
+                sec, nanosec, (airspeed_to_si(plant.velocity_ft_s), 0.0, 0.0, 0.0, 0.0, 0.0)))
         self._pub_meas.publish(self._meas_writer.encode(
             sec, nanosec, to_si(plant.outputs, plant.measure()).tolist()))
         self._pub_state.publish(self._state_writer.encode(

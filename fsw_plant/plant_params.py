@@ -12,12 +12,35 @@ from fsw_plant.contract.param_spec import ParamSpec
 from fsw_plant.envelope import DepartureBounds
 from fsw_plant.model import VELOCITY_RANGE
 from fsw_plant.plant_protocol import FAILSAFES, MODES, PlantSettings
+from fsw_plant.velocity_profile import VelocityProfile
 
 NODE_NAME = "fsw_plant"
 _BOUNDS = DepartureBounds()
+
+
+def profile_problem(values: list[float]) -> str:
+    """Why ``values`` is not a velocity profile the plant can fly ('' if it is; empty: none)."""
+    if not values:
+        return ""
+    try:
+        profile = VelocityProfile.from_flat(values)
+    except ValueError as err:
+        return f"velocity_profile: {err}"
+    low, high = profile.bounds
+    if low < VELOCITY_RANGE[0] or high > VELOCITY_RANGE[1]:
+        return (f"velocity_profile airspeeds must lie in {VELOCITY_RANGE[0]:g}.."
+                f"{VELOCITY_RANGE[1]:g} ft/s, got {low:g}..{high:g}")
+    return ""
+
+
 SPECS = (
     ParamSpec("velocity_ft_s", 1000.0, "true airspeed (the paper's unit); settable at run "
-              "time: re-linearized, state kept", "ft/s", *VELOCITY_RANGE),
+              "time: re-linearized, state kept (not with velocity_profile)", "ft/s",
+              *VELOCITY_RANGE),
+    ParamSpec("velocity_profile", [], "[t0, v0, t1, v1, ...]: the airspeed flown against "
+              "sim time, piecewise linear between breakpoints (s, ft/s; times increasing); "
+              "empty = fly velocity_ft_s", kind="float[]", read_only=True,
+              check=profile_problem),
     ParamSpec("flexible", True, "true: 6-state model with wing bending; false: rigid 4-state",
               read_only=True),
     ParamSpec("dt", 0.001, "sample time", "s", 1e-5, 0.1, read_only=True),
@@ -76,6 +99,11 @@ def settings(v: dict[str, object]) -> PlantSettings:
                          watchdog_steps=v["watchdog_steps"],
                          failsafe=v["failsafe"], start_delay=v["start_delay"],
                          duration_ns=round(v["duration"] * 1e9))
+
+
+def profile(v: dict[str, object]) -> VelocityProfile | None:
+    """The velocity profile flown (None: the fixed ``velocity_ft_s``)."""
+    return VelocityProfile.from_flat(v["velocity_profile"]) if v["velocity_profile"] else None
 
 
 def limits(v: dict[str, object]) -> ActuatorLimits | None:

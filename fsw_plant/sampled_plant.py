@@ -13,6 +13,15 @@ Before the step the surfaces pass the actuator limits (rate first, then position
 and a next state beyond the departure bounds (or non-finite) stops the integration: it is
 reported and never becomes the state. Units are the paper's (ft, s, rad; gust ft/s positive
 up; surfaces rad, order ``SURFACES``).
+
+With a velocity profile (``fsw_plant.velocity_profile``) the airspeed changes with sim time and
+the model is frozen-coefficient: step k flies the model at V(t_k). The models are computed
+once, on a grid of ``PROFILE_GRID_FT_S`` over the profile's range (all velocities in one
+batch), and interpolated linearly in V between grid points (Ad, Bd, C, D): a few array
+operations per step, where linearizing and discretizing at every step would cost several
+times the rest of the step. The interpolation error is second order in the grid step
+(measured by benchmarks/bench_profile.py: at most 1.1e-5 of the
+largest entry between grid points of 1 ft/s, against linearizing at the exact speed).
 """
 
 from __future__ import annotations
@@ -26,25 +35,74 @@ from fsw_plant.actuators import ActuatorLimits, apply_limits
 from fsw_plant.aircraft import Aircraft
 from fsw_plant.envelope import DepartureBounds, departure
 from fsw_plant.linear_model import linear_model
-from fsw_plant.model import INPUTS, SURFACES
+from fsw_plant.model import INPUTS, SURFACES, batch_matrices, coefficients
 from fsw_plant.parameters import ModelParameters
+from fsw_plant.velocity_profile import VelocityProfile
 
 GUST_COLUMN = INPUTS.index("gust")
+#: Velocity step of the precomputed models of a velocity profile, ft/s.
+PROFILE_GRID_FT_S = 1.0
 SURFACE_COLUMNS = [INPUTS.index(name) for name in SURFACES]
 
 
 def discretize(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """(Ad, Bd) of the zero-order-hold discretization with step ``dt`` s (any dt > 0)."""
+    """(Ad, Bd) of the zero-order-hold discretization with step ``dt`` s (any dt > 0); A and B
+    may be stacked over leading dimensions (..., n, n) and (..., n, m)."""
     if not np.isfinite(dt) or dt <= 0.0:
         raise ValueError(f"dt must be positive and finite (s), got {dt!r}")
     A = np.asarray(A, dtype=float)
     B = np.asarray(B, dtype=float)
-    n, m = B.shape
-    aug = np.zeros((n + m, n + m))
-    aug[:n, :n] = A
-    aug[:n, n:] = B
+    n, m = B.shape[-2:]
+    aug = np.zeros((*A.shape[:-2], n + m, n + m))
+    aug[..., :n, :n] = A
+    aug[..., :n, n:] = B
     phi = scipy.linalg.expm(aug * dt)
-    return phi[:n, :n], phi[:n, n:]
+    return np.ascontiguousarray(phi[..., :n, :n]), np.ascontiguousarray(phi[..., :n, n:])
+
+
+class ModelGrid:
+    """The sampled models on a uniform velocity grid, interpolated linearly in V.
+
+    ``velocities`` (N >= 2,) ft/s; ``Ad``, ``Bd``, ``C``, ``D`` stacked (N, ...). The four
+    matrices of a grid point are kept as one flat row, with the difference to the next row, so
+    that ``at`` is one multiply-add and four views: a few microseconds per step.
+    """
+
+    def __init__(self, velocities: np.ndarray, Ad: np.ndarray, Bd: np.ndarray, C: np.ndarray,
+                 D: np.ndarray) -> None:
+        self.velocities = np.asarray(velocities, dtype=float)
+        if len(self.velocities) < 2:
+            raise ValueError("a model grid needs two or more velocities")
+        self.Ad, self.Bd, self.C, self.D = Ad, Bd, C, D
+        self._low = float(self.velocities[0])
+        self._step = float(self.velocities[1] - self.velocities[0])
+        self._last = len(self.velocities) - 2
+        blocks = (Ad, Bd, C, D)
+        self._rows = np.concatenate([b.reshape(len(b), -1) for b in blocks], axis=1)
+        self._deltas = np.diff(self._rows, axis=0)
+        edges = np.cumsum([0] + [b[0].size for b in blocks])
+        self._views = [(int(a), int(b), blk.shape[1:]) for a, b, blk in
+                       zip(edges[:-1], edges[1:], blocks, strict=True)]
+
+    def at(self, velocity_ft_s: float) -> tuple[np.ndarray, ...]:
+        """(Ad, Bd, C, D) at ``velocity_ft_s``, interpolated linearly (clamped to the grid)."""
+        x = (velocity_ft_s - self._low) / self._step
+        i = min(max(int(x), 0), self._last)
+        w = min(max(x - i, 0.0), 1.0)
+        row = self._rows[i] + w * self._deltas[i]
+        return tuple(row[a:b].reshape(shape) for a, b, shape in self._views)
+
+
+def model_grid(low: float, high: float, dt: float, *, flexible: bool = True,
+               aircraft: Aircraft | None = None, parameters: ModelParameters | None = None,
+               step: float = PROFILE_GRID_FT_S) -> ModelGrid:
+    """The sampled models from ``low`` to ``high`` ft/s every ``step`` ft/s, in one batch."""
+    count = max(2, int(np.ceil((high - low) / step)) + 1)
+    velocities = low + step * np.arange(count)
+    coef = coefficients(flexible=flexible, aircraft=aircraft, parameters=parameters)
+    A, B, C, D = batch_matrices(coef, velocities)
+    Ad, Bd = discretize(A, B, dt)
+    return ModelGrid(velocities, Ad, Bd, C, D)
 
 
 @dataclass(frozen=True)
@@ -62,19 +120,27 @@ class SampledPlant:
 
     ``x`` (states in ``states`` order), ``v_held`` (the inputs of the last step, ``INPUTS``
     order) and the step counter ``k`` change only through ``step``. ``relinearize`` changes the
-    velocity and keeps the state. ``limits`` None: surfaces pass unchanged.
+    velocity and keeps the state. ``limits`` None: surfaces pass unchanged. With ``profile``
+    the airspeed follows it (``velocity_ft_s`` is then only its value before the flight) and
+    ``velocity_ft_s`` always tells the airspeed of the current step.
     """
 
     def __init__(self, velocity_ft_s: float, dt: float, *, flexible: bool = True,
                  x0: np.ndarray | None = None, limits: ActuatorLimits | None = None,
                  bounds: DepartureBounds | None = None, aircraft: Aircraft | None = None,
-                 parameters: ModelParameters | None = None) -> None:
+                 parameters: ModelParameters | None = None,
+                 profile: VelocityProfile | None = None) -> None:
         if not (np.isfinite(dt) and dt > 0.0):
             raise ValueError(f"dt must be positive and finite (s), got {dt!r}")
         self.dt = dt
         self.flexible = flexible
         self.aircraft, self.parameters = aircraft, parameters
-        self.relinearize(velocity_ft_s)
+        self.profile = profile
+        self.relinearize(velocity_ft_s if profile is None else profile.velocity(0.0))
+        self._grid = None if profile is None else model_grid(
+            *profile.bounds, dt, flexible=flexible, aircraft=aircraft, parameters=parameters)
+        if self._grid is not None:
+            self.Ad, self.Bd, self.C, self.D = self._grid.at(self.velocity_ft_s)
         n = len(self.states)
         x = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float)
         if x.shape != (n,) or not np.all(np.isfinite(x)):
@@ -123,4 +189,13 @@ class SampledPlant:
         self.x = x_next
         self.v_held = v
         self.k += 1
+        if self._grid is not None:
+            self._follow_profile()
         return StepOutcome("", position_limited, rate_limited)
+
+    def _follow_profile(self) -> None:
+        """The frozen-coefficient model of the current step, V(t_k)."""
+        velocity = self.profile.velocity(self.k * self.dt)
+        if velocity != self.velocity_ft_s:
+            self.velocity_ft_s = velocity
+            self.Ad, self.Bd, self.C, self.D = self._grid.at(velocity)

@@ -56,6 +56,7 @@ BAD = [
     ("fsw_plant", "velocity_ft_s", 5000.0, "out of range Min: 100.0, Max: 3000.0"),
     ("fsw_plant", "velocity_ft_s", math.nan, "out of range"),
     ("fsw_plant", "dt", -0.001, "read-only"),
+    ("fsw_plant", "velocity_profile", [0.0, 600.0, 1.0, 700.0], "read-only"),
     ("fsw_plant", "lockstep_timeout", 0.0, "lockstep_timeout out of range"),
     ("fsw_plant", "failsafe", "eject", "failsafe must be one of hold, neutral"),
     ("fsw_plant", "watchdog_steps", 0, "watchdog_steps out of range"),
@@ -129,3 +130,21 @@ def test_failed_reload_keeps_the_sas_gains(nodes):
     reply = _reload(executor, client)
     assert reply.success and "rho 10" in reply.message, reply.message
     assert sas.get_parameter("velocity_ft_s").value == 1000.0
+
+
+def test_a_plant_on_a_profile_refuses_a_fixed_velocity(ros_context):
+    plant = PlantNode(ros_context, parameter_overrides=[
+        Parameter("velocity_profile", value=[0.0, 600.0, 10.0, 900.0])])
+    try:
+        assert plant.plant.velocity_ft_s == 600.0
+        result = plant.set_parameters([Parameter("velocity_ft_s", value=1200.0)])[0]
+        assert not result.successful
+        assert "velocity_ft_s cannot change while velocity_profile" in result.reason
+        assert plant.plant.velocity_ft_s == 600.0
+    finally:
+        plant.destroy_node()
+    for values, reason in (([0.0, 600.0, 1.0], "needs pairs"),
+                           ([0.0, 600.0, 5.0, 5000.0], "100..3000 ft/s, got 600..5000")):
+        with pytest.raises(ValueError, match=reason):
+            PlantNode(ros_context, parameter_overrides=[
+                Parameter("velocity_profile", value=values)])

@@ -19,6 +19,7 @@ MEASUREMENTS = "/fsw/measurements"
 SURFACES = "/fsw/surfaces"
 PITCH_RATE_COMMAND = "/fsw/pitch_rate_command"
 GUST = "/fsw/gust"
+AIRSPEED = "/fsw/airspeed"
 DIAGNOSTICS = "/diagnostics"
 PARAMETER_EVENTS = "/parameter_events"
 #: The scheduler's reload service is ``/<scheduler node name>/reload``.
@@ -26,6 +27,8 @@ RELOAD_SERVICE = "reload"
 
 #: Frame of the gust vector (REP 103 FLU body frame; ``vector.z`` positive up).
 GUST_FRAME = "base_link"
+#: Frame of the airspeed (``twist.linear.x`` m/s along the body x axis, REP 103).
+AIRSPEED_FRAME = "base_link"
 #: Frame of the pitch-rate command (REP 147 FRD body frame; ``angular.y`` positive nose-up).
 COMMAND_FRAME = "base_link_frd"
 
@@ -60,11 +63,14 @@ TOPICS = (
           f"theta_c = `twist.angular.y` rad/s, frame `{COMMAND_FRAME}`"),
     Topic(GUST, "geometry_msgs/msg/Vector3Stamped", "gust node -> plant",
           f"`vector.z` vertical gust m/s, positive up, frame `{GUST_FRAME}`"),
+    Topic(AIRSPEED, "geometry_msgs/msg/TwistStamped", "plant -> scheduler, any",
+          f"true airspeed V(t_k) = `twist.linear.x` m/s, frame `{AIRSPEED_FRAME}` "
+          "(published while subscribed)"),
     Topic(DIAGNOSTICS, "diagnostic_msgs/msg/DiagnosticArray", "every node",
           "health at 1 Hz (and at every plant timeout)"),
 )
 #: Topics that carry one sample per step.
-STEP_TOPICS = (STATE, MEASUREMENTS, SURFACES, PITCH_RATE_COMMAND, GUST)
+STEP_TOPICS = (STATE, MEASUREMENTS, SURFACES, PITCH_RATE_COMMAND, GUST, AIRSPEED)
 
 
 def type_name(topic: str) -> str:

@@ -58,6 +58,16 @@ def gust_to_si(w_ft_s: float) -> float:
     return w_ft_s * M_PER_FT
 
 
+def airspeed_to_si(v_ft_s: float) -> float:
+    """Airspeed ft/s (parameters, model) -> m/s (topic)."""
+    return v_ft_s * M_PER_FT
+
+
+def airspeed_from_si(v_m_s: float) -> float:
+    """Airspeed m/s (topic) -> ft/s (parameters, model)."""
+    return v_m_s / M_PER_FT
+
+
 def stamp_ns(sec: int, nanosec: int) -> int:
     """A builtin_interfaces/Time as integer nanoseconds."""
     return sec * 1_000_000_000 + nanosec
