@@ -25,7 +25,9 @@ from rosbags.typesys import Stores, get_typestore
 
 from fsw_bringup_scripts.graph import GraphConfig, Recording, run_lockstep
 from fsw_bringup_scripts.record import GRAPH_TOPICS, BagRecorder, open_writer
-from fsw_plant.contract.units import from_si, gust_from_si, stamp_ns
+from fsw_plant.contract import topics
+from fsw_plant.contract.units import airspeed_from_si, from_si, gust_from_si, stamp_ns
+from fsw_sas.law_record import RecordedChange, read_change
 
 
 @dataclass(frozen=True)
@@ -37,7 +39,9 @@ class BagSamples:
     answers to it are counted in ``repeats`` and kept once, the first. ``x`` (states, rows by
     /fsw/state message), ``u`` (surfaces, rad), ``gust_ft_s`` (ft/s, positive up) and
     ``theta_c`` (rad/s) hold the values of /fsw/state, /fsw/surfaces, /fsw/gust and
-    /fsw/pitch_rate_command; ``types`` the message type of each topic in the bag.
+    /fsw/pitch_rate_command, ``airspeed_ft_s`` (ft/s) /fsw/airspeed's, ``law_changes`` the
+    SAS's /fsw/gain_changes (each stamped with the first sample it flew); ``types`` the message
+    type of each topic in the bag.
     """
 
     stamps: dict[str, np.ndarray]
@@ -49,6 +53,8 @@ class BagSamples:
     gust_ft_s: np.ndarray
     theta_c: np.ndarray
     repeats: dict[str, int]
+    airspeed_ft_s: np.ndarray
+    law_changes: tuple[RecordedChange, ...]
 
     @property
     def t(self) -> np.ndarray:
@@ -107,9 +113,17 @@ def read_samples(bag: str | Path) -> BagSamples:
                 values[topic].append(gust_from_si(msg.vector.z))
             elif topic == "/fsw/pitch_rate_command":
                 values[topic].append(msg.twist.angular.y)
+            elif topic == topics.AIRSPEED:
+                values[topic].append(airspeed_from_si(msg.twist.linear.x))
+            elif topic == topics.GAIN_CHANGES:
+                status = msg.status[0]
+                values[topic].append(read_change(stamp, status.message, {
+                    kv.key: kv.value for kv in status.values}))
     return BagSamples(
         stamps={topic: np.array(s, dtype=np.int64) for topic, s in stamps.items()},
         types=types, states=names.get("/fsw/state", ()),
         x=np.array(values["/fsw/state"]), surfaces=names.get("/fsw/surfaces", ()),
         u=np.array(values["/fsw/surfaces"]), gust_ft_s=np.array(values["/fsw/gust"]),
-        theta_c=np.array(values["/fsw/pitch_rate_command"]), repeats=repeats)
+        theta_c=np.array(values["/fsw/pitch_rate_command"]), repeats=repeats,
+        airspeed_ft_s=np.array(values[topics.AIRSPEED]),
+        law_changes=tuple(values[topics.GAIN_CHANGES]))

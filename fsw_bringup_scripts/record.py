@@ -82,8 +82,10 @@ DRAIN_QUIET_S = 0.25
 FLUSH_PERIOD = 0.5
 #: Subscription QoS of the topics subscribed before their publishers exist: the graph's.
 EXPECTED_QOS = topics.DATA_QOS
-#: The node graph's sample topics and their types (``expected_topics`` of a graph recorder).
-GRAPH_TOPICS = {topic: topics.type_name(topic) for topic in topics.STEP_TOPICS}
+#: The node graph's sample topics and the SAS's law changes, with their types
+#: (``expected_topics`` of a graph recorder).
+GRAPH_TOPICS = {topic: topics.type_name(topic)
+                for topic in (*topics.STEP_TOPICS, topics.GAIN_CHANGES)}
 
 
 def _qos_time(duration) -> QosTime:

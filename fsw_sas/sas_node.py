@@ -9,6 +9,8 @@ and publishes the answers.
 
 The law (``fsw_sas.control_law``) is in the ``gains.*`` parameters (paper's sign u = +G y,
 paper's units, row-major): set them atomically (the scheduler does, with ``velocity_ft_s``).
+Each law that takes effect (the first at the first sample) is published on
+``/fsw/gain_changes``, stamped with the first sample it flies (``fsw_sas.law_record``).
 The on-set callback refuses gains that make no law, and a blend whose frozen continuous closed
 loop (flexible model at ``velocity_ft_s``) is unstable anywhere on its path
 (``fsw_sas.blend``). Default: the paper's design point (1000 ft/s, rho = 25, canard, rigid
@@ -20,7 +22,7 @@ from __future__ import annotations
 import time
 from functools import lru_cache, partial
 
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import TwistStamped
 from rclpy.context import Context
 from rclpy.node import Node
@@ -47,7 +49,8 @@ from fsw_sas.blend import BlendRefusedError, require_stable_blend
 from fsw_sas.control_law import GAIN_PARAMETERS, KNOWN_SIGNALS, ControlLaw, LawError
 from fsw_sas.designs import design_law
 from fsw_sas.implementation import ImplementationError
-from fsw_sas.sas_protocol import Answer, SasProtocol, SasSettings
+from fsw_sas.law_record import law_values
+from fsw_sas.sas_protocol import Answer, LawChange, SasProtocol, SasSettings
 
 NODE_NAME = "fsw_sas"
 FEEDBACK = {"output": topics.MEASUREMENTS, "state": topics.STATE}
@@ -126,7 +129,7 @@ class SasNode(Node):
         self.samples_topic = FEEDBACK[v["feedback"]]
         self.protocol = SasProtocol(law, _settings(v), self.samples_topic,
                                     topics.PITCH_RATE_COMMAND, time.monotonic,
-                                    self._command_source)
+                                    self._command_source, v["velocity_ft_s"])
         self.refused_gain_sets = self.refused_blends = 0
         self.last_refusal = ""
         self.add_on_set_parameters_callback(params.on_set(self.specs, self._check_gains,
@@ -139,6 +142,7 @@ class SasNode(Node):
         self._pub = self.create_publisher(JointState, topics.SURFACES, qos)
         self._pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS,
                                                topics.DIAGNOSTICS_DEPTH)
+        self._pub_changes = self.create_publisher(DiagnosticArray, topics.GAIN_CHANGES, qos)
         self.create_subscription(JointState, self.samples_topic, self._on_sample, qos, raw=True)
         self._command_sub = self.create_subscription(
             TwistStamped, topics.PITCH_RATE_COMMAND, self._on_command, qos, raw=True)
@@ -173,7 +177,8 @@ class SasNode(Node):
         self.protocol.settings = _settings(v)
         self.protocol.stamps.policy = StampPolicy.from_seconds(0.0, v["future_horizon"])
         if any(p.name in GAIN_PARAMETERS for p in parameters):
-            self._do(self.protocol.change_law(ControlLaw.from_parameters(v)))
+            self._do(self.protocol.change_law(ControlLaw.from_parameters(v),
+                                              v["velocity_ft_s"]))
 
     # -- samples ---------------------------------------------------------------------------
     def _reject(self, topic: str, rejection: Rejection) -> None:
@@ -225,10 +230,22 @@ class SasNode(Node):
                     writer = self._writers[action.surfaces] = JointStateWriter(action.surfaces)
                 self._pub.publish(writer.encode(action.sec, action.nanosec,
                                                 to_si(action.surfaces, action.u).tolist()))
+            elif type(action) is LawChange:
+                self._publish_change(action)
             elif action.level == "warning":
                 self.get_logger().warning(action.text, throttle_duration_sec=1.0)
             else:
                 self.get_logger().info(action.text)
+
+    def _publish_change(self, change: LawChange) -> None:
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.OK, name=self.get_fully_qualified_name(),
+            message=change.law.description, hardware_id=self.get_name(),
+            values=[KeyValue(key=k, value=v) for k, v in law_values(
+                change.law, change.velocity_ft_s, change.blend_time).items()])
+        array = DiagnosticArray(status=[status])
+        array.header.stamp.sec, array.header.stamp.nanosec = change.sec, change.nanosec
+        self._pub_changes.publish(array)
 
     def _publish_diagnostics(self) -> None:
         level, message = self.protocol.status()

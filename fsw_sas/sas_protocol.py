@@ -10,7 +10,8 @@ validated) and ``reject(topic, rejection)``. The wall clock (s) and whether a pi
 command publisher exists are callables given at construction.
 
 Actions: ``Answer(sec, nanosec, surfaces, u)`` (publish the surfaces u, rad, stamped like the
-sample) and ``Log(level, text)``.
+sample), ``LawChange`` (publish the law now taking effect, stamped with the first sample it
+flies) and ``Log(level, text)``.
 
 Pairing: each sample is answered once with the command of the same stamp. If the command has
 not arrived but a command publisher exists, the sample waits for it. After ``command_timeout``
@@ -28,15 +29,22 @@ Stamps (``fsw_plant.contract.checks.StampTracker``): the first sample may carry 
 ``future_horizon`` after the last accepted sample or before it; a repeat of the last stamp is
 answered again.
 
-Gains: a new law with the same names as the one in force is blended linearly from the law in
-force over ``blend_time`` s of sample time (starting at the next sample), unless no sample has
-been answered yet; otherwise the switch is immediate. The commands pass the actuator limits:
-beyond them they are counted as saturated and, with ``clip``, clipped exactly as the plant
-clips them, so that the held u_{k-1} is what the plant applied.
+Gains: a new law with the same names as the one in force is blended linearly over
+``blend_time`` s of sample time, unless no sample has been answered yet; otherwise the switch
+is immediate. A blend starts at the next answered sample, from the law that flew the sample
+answered before it (mid-blend: that sample's blend), whenever between the two the new law
+arrived: so a flight is fixed by the samples and by which sample each change first flies
+(``LawChange``), not by wall-clock timing, and a recording of the changes replays it exactly.
+A law that arrives while another still waits for its first sample replaces it.
+
+Limits: the commands pass the actuator limits: beyond them they are counted as saturated and,
+with ``clip``, clipped exactly as the plant clips them, so that the held u_{k-1} is what the
+plant applied.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -72,6 +80,19 @@ class Log:
 
 
 @dataclass(frozen=True)
+class LawChange:
+    """``law`` (the target of a blend, or the law switched to) for gains at ``velocity_ft_s``
+    takes effect at the sample stamped (sec, nanosec): blended in over ``blend_time`` s of
+    sample time from there, or (0) in force from there."""
+
+    sec: int
+    nanosec: int
+    law: ControlLaw
+    velocity_ft_s: float
+    blend_time: float
+
+
+@dataclass(frozen=True)
 class SasSettings:
     """``command_timeout`` (s wall), ``join_grace`` (s wall: the first sample waits this long
     for a command publisher to appear), ``blend_time`` (s of sample time), ``dt`` (the plant's,
@@ -91,16 +112,21 @@ class SasProtocol:
 
     def __init__(self, law: ControlLaw, settings: SasSettings, samples_topic: str,
                  command_topic: str, clock: Callable[[], float],
-                 command_source: Callable[[], bool]) -> None:
+                 command_source: Callable[[], bool], velocity_ft_s: float = math.nan) -> None:
         self.samples_topic, self.command_topic = samples_topic, command_topic
         self.clock, self.command_source = clock, command_source
         self.rejections = RejectionLog((samples_topic, command_topic))
         self.stamps = StampTracker(settings.future_horizon)
         self.settings = settings
         self.law = law
+        self.velocity_ft_s = velocity_ft_s
         self.u_prev = np.zeros(len(law.surfaces))
         self._target: ControlLaw | None = None
         self._blend_start_ns: int | None = None
+        self._incoming: tuple[ControlLaw, float] | None = None
+        self._announce: tuple[ControlLaw, float, float] | None = (law, velocity_ft_s, 0.0)
+        self._answered_ns: int | None = None
+        self.law_changes = 0
         self._commands: dict[int, float] = {}
         self._pending: tuple[int, int, int, np.ndarray] | None = None
         self._pending_since = 0.0
@@ -117,11 +143,13 @@ class SasProtocol:
     # -- gains -----------------------------------------------------------------------------
     @property
     def blending(self) -> bool:
-        return self._target is not None
+        return self._target is not None or self._incoming is not None
 
     @property
     def description(self) -> str:
         """What the gains are (the target's while blending)."""
+        if self._incoming is not None:
+            return self._incoming[0].description
         return (self._target or self.law).description
 
     def would_blend(self, law: ControlLaw) -> bool:
@@ -131,21 +159,23 @@ class SasProtocol:
                 and law.measurements == self.law.measurements)
 
     def law_in_force(self) -> ControlLaw:
-        """The gains in force now (mid-blend: the blend at the last sample's fraction)."""
+        """The gains that flew the last answered sample (mid-blend: the blend there); a blend
+        starts from them."""
         if self._target is None:
             return self.law
-        return self.law.blend(self._target, self._fraction(self.stamps.last_ns or 0))
+        return self.law.blend(self._target, self._fraction(self._answered_ns or 0))
 
-    def change_law(self, law: ControlLaw) -> list[Log]:
-        """Take new gains: blend them in, or switch at once (see the module docstring)."""
+    def change_law(self, law: ControlLaw, velocity_ft_s: float = math.nan) -> list[Log]:
+        """Take new gains (for ``velocity_ft_s`` ft/s): blend them in from the next answered
+        sample, or switch at once (see the module docstring)."""
         if self.would_blend(law):
-            self.law = self.law_in_force()
-            self._target, self._blend_start_ns = law, None
-            self.blends += 1
+            self._incoming = (law, velocity_ft_s)
             return [Log("info", f"blending over {self.settings.blend_time:g} s to: "
                                 f"{law.description}")]
-        self._target = None
+        self._target = self._incoming = None
         self._install(law)
+        self.velocity_ft_s = velocity_ft_s
+        self._announce = (law, velocity_ft_s, 0.0)
         return [Log("info", f"gains now: {law.description}")]
 
     def _install(self, law: ControlLaw) -> None:
@@ -161,10 +191,15 @@ class SasProtocol:
                               self.settings.blend_time)
 
     def _law_at(self, t_ns: int) -> tuple[ControlLaw, list[Log]]:
+        if self._incoming is not None:
+            (law, velocity), self._incoming = self._incoming, None
+            self.law = self.law_in_force()
+            self._target, self._blend_start_ns = law, t_ns
+            self.velocity_ft_s = velocity
+            self.blends += 1
+            self._announce = (law, velocity, self.settings.blend_time)
         if self._target is None:
             return self.law, []
-        if self._blend_start_ns is None:
-            self._blend_start_ns = t_ns
         s = self._fraction(t_ns)
         if s >= 1.0:
             target, self._target = self._target, None
@@ -267,6 +302,12 @@ class SasProtocol:
                 u = result.applied
         self.u_prev = u
         self.answered += 1
+        self._answered_ns = t_ns
+        if self._announce is not None:
+            target, velocity, blend_time = self._announce
+            self._announce = None
+            self.law_changes += 1
+            actions.append(LawChange(sec, nanosec, target, velocity, blend_time))
         return [*actions, Answer(sec, nanosec, law.surfaces, u.tolist())]
 
     def _limits_of(self, surfaces: tuple[str, ...]) -> ActuatorLimits | None:
@@ -301,6 +342,7 @@ class SasProtocol:
     def values(self) -> dict[str, object]:
         return {"active_gain_set": self.description, "answered": self.answered,
                 "blending": self.blending, "blends": self.blends,
-                "saturated_commands": self.saturated, "limits_enabled": self.settings.clip,
+                "law_changes": self.law_changes, "saturated_commands": self.saturated,
+                "limits_enabled": self.settings.clip,
                 "command_lost": self.command_lost, "command_losses": self.command_losses,
                 **self.rejections.values()}

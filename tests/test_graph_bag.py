@@ -22,6 +22,7 @@ from fsw_bringup_scripts.graph import GraphConfig
 from fsw_bringup_scripts.graph_bag import read_samples, run_recorded
 from fsw_bringup_scripts.record import GRAPH_TOPICS
 from fsw_gust.stick import stick_noise
+from fsw_plant.contract import topics
 from fsw_plant.contract.units import gust_to_si
 from fsw_sas.designs import design_law
 from fsw_sas.offline import sampled_loop
@@ -68,16 +69,23 @@ def test_every_sample_recorded_once_with_exact_stamps(bags):
     bag, _, (counts, steps, timeouts) = bags
     assert steps == STEPS and timeouts == 0
     expected = np.arange(STEPS + 1, dtype=np.int64) * DT_NS  # samples k = 0..STEPS
-    for topic in GRAPH_TOPICS:
+    for topic in topics.STEP_TOPICS:
         assert counts[topic] == STEPS + 1, (topic, counts[topic])
     samples = read_samples(bag)
     for topic, msgtype in GRAPH_TOPICS.items():
         assert samples.types[topic] == msgtype
+    for topic in topics.STEP_TOPICS:
         np.testing.assert_array_equal(samples.stamps[topic], expected, err_msg=topic)
     by_mcap = mcap_messages(bag)
     for topic, msgtype in GRAPH_TOPICS.items():
         assert {m[0] for m in by_mcap[topic]} == {msgtype}
+    for topic in topics.STEP_TOPICS:
         np.testing.assert_array_equal([m[1] for m in by_mcap[topic]], expected, err_msg=topic)
+    # The airspeed at every step, and the one law the SAS flew, announced at step 0.
+    np.testing.assert_allclose(samples.airspeed_ft_s, 1000.0, rtol=1e-15)
+    (change,) = samples.law_changes
+    assert change.t_ns == 0 and change.velocity_ft_s == 1000.0 and change.blend_time == 0.0
+    np.testing.assert_array_equal(change.law.G_y, design_law(1000.0, flexible=True).G_y)
     # The two readers decode the same values.
     mcap_q = [m[3].position[list(m[3].name).index("q")] for m in by_mcap["/fsw/state"]]
     np.testing.assert_array_equal(mcap_q, samples.state("q"))

@@ -8,7 +8,7 @@ import pytest
 from fsw_plant.actuators import DEFAULT_LIMITS
 from fsw_sas.control_law import ControlLaw
 from fsw_sas.designs import design_law
-from fsw_sas.sas_protocol import Answer, Log, SasProtocol, SasSettings
+from fsw_sas.sas_protocol import Answer, LawChange, Log, SasProtocol, SasSettings
 
 DT_NS = 1_000_000
 NAMES = ("u0", "n_z", "theta", "q")
@@ -38,12 +38,18 @@ def y_of(k: int) -> tuple[float, ...]:
     return (1e-4 * k, 0.01 * np.sin(0.1 * k), 0.0, 0.02 * np.cos(0.2 * k))
 
 
+def without_changes(actions: list) -> list:
+    """The actions but the LawChange announcements (tested on their own below)."""
+    return [a for a in actions if not isinstance(a, LawChange)]
+
+
 def sample(protocol: SasProtocol, k: int) -> list:
-    return protocol.on_sample(*divmod(k * DT_NS, 1_000_000_000), NAMES, y_of(k))
+    return without_changes(protocol.on_sample(*divmod(k * DT_NS, 1_000_000_000), NAMES,
+                                              y_of(k)))
 
 
 def command(protocol: SasProtocol, k: int, theta_c: float) -> list:
-    return protocol.on_command(*divmod(k * DT_NS, 1_000_000_000), theta_c)
+    return without_changes(protocol.on_command(*divmod(k * DT_NS, 1_000_000_000), theta_c))
 
 
 def test_each_sample_is_answered_with_the_command_of_its_stamp(law):
@@ -82,7 +88,7 @@ def test_a_missing_command_times_out_then_commands_come_back(law):
     assert protocol.on_tick() == []             # late, its publisher alive: keep waiting
     assert sample(protocol, 0) == []            # the plant asks again: still waiting
     world.commands = False                      # the gust node's endpoints are gone
-    log, answer = protocol.on_tick()
+    log, answer = without_changes(protocol.on_tick())
     assert isinstance(log, Log) and "no pitch-rate command for t = 0.000000 s" in log.text
     assert answer.u == law.command(np.array(y_of(0)), np.zeros(1), 0.0).tolist()
     assert protocol.command_lost and protocol.command_losses == 1
@@ -98,8 +104,9 @@ def test_stamps_first_any_then_no_past_no_far_future(law):
     world = World()
     world.commands = False
     protocol = make(law, world, future_horizon=1.0)
-    assert len(protocol.on_sample(40, 0, NAMES, y_of(0))) == 1    # joins a running plant
-    assert len(protocol.on_sample(40, 0, NAMES, y_of(0))) == 1    # a repeat is answered
+    joined = without_changes(protocol.on_sample(40, 0, NAMES, y_of(0)))  # a running plant
+    assert len(joined) == 1
+    assert len(without_changes(protocol.on_sample(40, 0, NAMES, y_of(0)))) == 1  # a repeat
     past = protocol.on_sample(39, 999_000_000, NAMES, y_of(0))
     future = protocol.on_sample(41, 1, NAMES, y_of(0))
     assert [type(a) for a in past + future] == [Log, Log]
@@ -166,7 +173,7 @@ def test_the_first_sample_waits_the_join_grace_for_a_command_publisher(law):
     lone.command_source = lambda: False
     assert sample(lone, 0) == []
     lone.clock = lambda: 100.0                    # past the grace: flown with theta_c = 0
-    assert len(lone.on_tick()) == 1 and not lone.command_lost
+    assert len(without_changes(lone.on_tick())) == 1 and not lone.command_lost
     assert len(sample(lone, 1)) == 1              # later samples do not wait
 
 
@@ -179,3 +186,62 @@ def test_a_realtime_plant_ends_the_join_grace_with_its_next_sample(law):
     (answer,) = sample(protocol, 1)               # ... until the plant moves on by itself
     assert answer.nanosec == DT_NS and protocol.answered == 1
     assert len(sample(protocol, 2)) == 1
+
+
+def _answers(actions: list) -> list[float]:
+    return [u for a in actions if isinstance(a, Answer) for u in a.u]
+
+
+def test_each_law_is_announced_at_the_first_sample_it_flies(law):
+    world = World()
+    protocol = SasProtocol(law, SasSettings(join_grace=0.0, blend_time=0.01),
+                           "/fsw/measurements", "/fsw/pitch_rate_command", world.clock,
+                           lambda: world.commands, velocity_ft_s=1000.0)
+    world.commands = False
+    (first, _) = protocol.on_sample(0, 0, NAMES, y_of(0))
+    assert first == LawChange(0, 0, law, 1000.0, 0.0)
+    assert sample(protocol, 1) and not [a for a in protocol.on_sample(
+        0, 2 * DT_NS, NAMES, y_of(2)) if isinstance(a, LawChange)]
+    replaced, new = design_law(1200.0), design_law(1400.0)
+    protocol.change_law(replaced, 1200.0)
+    protocol.change_law(new, 1400.0)              # before any sample flew `replaced`
+    changes = [a for a in protocol.on_sample(0, 3 * DT_NS, NAMES, y_of(3))
+               if isinstance(a, LawChange)]
+    assert changes == [LawChange(0, 3 * DT_NS, new, 1400.0, 0.01)]
+    assert protocol.blends == 1 and protocol.law_changes == 2
+    assert protocol.velocity_ft_s == 1400.0
+
+
+def test_a_change_flies_the_same_whenever_it_arrives_between_two_samples(law):
+    """The gains are fixed by the sample a change first flies, not by when it arrived: before
+    the next sample, or while that sample waits for its command."""
+    new = design_law(1400.0)
+    flights = []
+    for arrives_while_waiting in (False, True):
+        world = World()
+        protocol = make(law, world, blend_time=0.005)
+        flown = []
+        changes = {4: (new, 1400.0), 7: (law, 1000.0)}   # the second one mid-blend
+        for k in range(12):
+            if k in changes and not arrives_while_waiting:
+                protocol.change_law(*changes[k])
+            assert sample(protocol, k) == []        # waits for its command
+            if k in changes and arrives_while_waiting:
+                protocol.change_law(*changes[k])
+            flown += _answers(command(protocol, k, 0.01 * k))
+        flights.append(flown)
+    assert flights[0] == flights[1]
+    assert len(flights[0]) == 12
+
+
+def test_a_switch_is_announced_with_no_blend_time(law):
+    world = World()
+    world.commands = False
+    protocol = make(law, world, blend_time=0.0)
+    sample(protocol, 0)
+    flexible = design_law(1000.0, flexible=True)
+    protocol.change_law(flexible, 1000.0)
+    changes = [a for a in protocol.on_sample(0, DT_NS, flexible.measurements,
+                                             (0.0,) * len(flexible.measurements))
+               if isinstance(a, LawChange)]
+    assert changes == [LawChange(0, DT_NS, flexible, 1000.0, 0.0)]

@@ -20,6 +20,7 @@ SURFACES = "/fsw/surfaces"
 PITCH_RATE_COMMAND = "/fsw/pitch_rate_command"
 GUST = "/fsw/gust"
 AIRSPEED = "/fsw/airspeed"
+GAIN_CHANGES = "/fsw/gain_changes"
 DIAGNOSTICS = "/diagnostics"
 PARAMETER_EVENTS = "/parameter_events"
 #: The scheduler's reload service is ``/<scheduler node name>/reload``.
@@ -66,6 +67,9 @@ TOPICS = (
     Topic(AIRSPEED, "geometry_msgs/msg/TwistStamped", "plant -> scheduler, any",
           f"true airspeed V(t_k) = `twist.linear.x` m/s, frame `{AIRSPEED_FRAME}` "
           "(published while subscribed)"),
+    Topic(GAIN_CHANGES, "diagnostic_msgs/msg/DiagnosticArray", "SAS -> any",
+          "one message per law change, stamped with the first sample flown under it: "
+          "description, velocity, blend time and the gains (fsw_sas.law_record)"),
     Topic(DIAGNOSTICS, "diagnostic_msgs/msg/DiagnosticArray", "every node",
           "health at 1 Hz (and at every plant timeout)"),
 )
