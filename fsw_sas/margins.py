@@ -40,8 +40,10 @@ delay margin is min over crossovers of (phase to -180 deg) / w_c, and 0 when |L_
 
 Frequency responses of stacked systems (..., N) are evaluated through the eigen-decomposition
 of each A (one stacked np.linalg.eig), falling back to dense solves where the eigenvector
-matrix is ill-conditioned; the peaks of |S - 1/2| are refined on local grids around the coarse
-maximum. Frequencies in rad/s, gains in dB, phases in degrees, times in s.
+matrix is ill-conditioned; the peaks of |S - 1/2| are refined on local grids around the two
+largest coarse local maxima, and the real-axis crossings of L_i located on 1/(1 + L_i), which
+stays bounded near a pole on the j-axis. Frequencies in rad/s, gains in dB, phases in
+degrees, times in s.
 """
 
 from __future__ import annotations
@@ -63,9 +65,11 @@ CONTINUOUS_DECADES = (-3.0, 4.0)
 #: Sampled grid: 0, then log-spaced from this (rad/s) to the Nyquist frequency pi/dt.
 SAMPLED_LOWEST = 1e-3
 DEFAULT_POINTS = 500
-#: Local grid points per refinement pass around the coarse peak, and passes.
+#: Local grid points per refinement pass around a coarse peak, and passes.
 REFINE_POINTS = 17
 REFINE_PASSES = 3
+#: Coarse local maxima of each sensitivity measure refined, largest first.
+PEAK_CANDIDATES = 2
 
 
 def disk_alpha_for(gain_db: float, phase_deg: float) -> float:
@@ -135,6 +139,51 @@ class Sampling:
         return d, max(self.delay - d * self.dt, 0.0)
 
 
+class ModalResponse:
+    """``left`` @ P of stacked systems, with the eigen-decompositions done once.
+
+    A (N, n, n), B (N, n, m), C (N, p, n), D (N, p, m), ``left`` (N, r, p) (None: identity).
+    Each mode k contributes the rank-one term (left C v_k)(w_k^T B) times its resolvent weight,
+    so the response at W frequencies is one batched product (N, W, n) @ (N, n, r m). Systems
+    whose eigenvector matrix is worse conditioned than MAX_MODAL_CONDITION are solved densely.
+    """
+
+    def __init__(self, A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
+                 left: np.ndarray | None = None) -> None:
+        A, B, C, D = (np.asarray(x, dtype=float) for x in (A, B, C, D))
+        N, n, m = B.shape
+        left = np.broadcast_to(np.eye(C.shape[1]), (N, C.shape[1], C.shape[1])) \
+            if left is None else np.asarray(left, dtype=float)
+        r = left.shape[1]
+        lam, V = np.linalg.eig(A)
+        Vinv = np.linalg.inv(V)
+        cond = np.linalg.norm(V, axis=(1, 2)) * np.linalg.norm(Vinv, axis=(1, 2))
+        self.poor = np.flatnonzero(~(cond <= MAX_MODAL_CONDITION))
+        self.A, self.B, self.lam = A, B, lam
+        self.LC, self.LD = left @ C, left @ D
+        terms = (self.LC @ V)[:, :, :, None] * (Vinv @ B)[:, None, :, :]     # (N, r, n, m)
+        self.terms = np.moveaxis(terms, 2, 1).reshape(N, n, r * m)
+        self.shape = (N, r, m)
+
+    def __call__(self, omega: np.ndarray, sampling: Sampling = Sampling()) -> np.ndarray:
+        """The response (N, W, r, m) at omega (W,) or (N, W) rad/s (see frequency_response)."""
+        N, r, m = self.shape
+        omega = np.broadcast_to(np.asarray(omega, dtype=float), (N, np.shape(omega)[-1]))
+        if sampling.dt is None and sampling.delay > 0.0 and np.isinf(omega).any():
+            raise ValueError("a delayed continuous loop has no response at w = inf")
+        W = omega.shape[1]
+        out = np.empty((N, W, r, m), dtype=complex)
+        for start in range(0, N, 128):
+            sl = slice(start, min(start + 128, N))
+            weights, feed = _modal_weights(self.lam[sl], omega[sl], sampling)
+            out[sl] = (weights @ self.terms[sl]).reshape(-1, W, r, m) \
+                + feed[:, :, None, None] * self.LD[sl][:, None]
+        for i in self.poor:
+            out[i] = _dense_response(self.A[i], self.B[i], self.LC[i], self.LD[i], omega[i],
+                                     sampling)
+        return out
+
+
 def frequency_response(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
                        omega: np.ndarray, sampling: Sampling = Sampling(),
                        left: np.ndarray | None = None) -> np.ndarray:
@@ -147,30 +196,7 @@ def frequency_response(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarra
     y_k = C x_k + D v_{k-d-1}, so P = C (zI - Ad)^-1 (B0 z^-d + B1 z^-d-1) + D z^-d-1 with
     z = exp(j w dt), B0 = int_0^(dt-eps) e^(A s) ds B, B1 = e^(A (dt-eps)) int_0^eps e^(A s) ds B.
     """
-    A, B, C, D = (np.asarray(x, dtype=float) for x in (A, B, C, D))
-    N = A.shape[0]
-    left = np.broadcast_to(np.eye(C.shape[1]), (N, C.shape[1], C.shape[1])) if left is None \
-        else np.asarray(left, dtype=float)
-    omega = np.broadcast_to(np.asarray(omega, dtype=float), (N, np.shape(omega)[-1]))
-    if sampling.dt is None and sampling.delay > 0.0 and np.isinf(omega).any():
-        raise ValueError("a delayed continuous loop has no response at w = inf")
-    lam, V = np.linalg.eig(A)
-    Vinv = np.linalg.inv(V)
-    cond = np.linalg.norm(V, axis=(1, 2)) * np.linalg.norm(Vinv, axis=(1, 2))
-    poor = ~(cond <= MAX_MODAL_CONDITION)
-    LC = left @ C
-    LCV = LC @ V
-    VinvB = Vinv @ B
-    LD = left @ D
-    out = np.empty((N, omega.shape[1], left.shape[1], B.shape[2]), dtype=complex)
-    for start in range(0, N, 128):
-        sl = slice(start, min(start + 128, N))
-        weights, feed = _modal_weights(lam[sl], omega[sl], sampling)
-        out[sl] = (LCV[sl][:, None] * weights[:, :, None, :]) @ VinvB[sl][:, None] \
-            + feed[:, :, None, None] * LD[sl][:, None]
-    for i in np.flatnonzero(poor):
-        out[i] = _dense_response(A[i], B[i], LC[i], LD[i], omega[i], sampling)
-    return out
+    return ModalResponse(A, B, C, D, left)(omega, sampling)
 
 
 def _modal_weights(lam: np.ndarray, omega: np.ndarray,
@@ -361,30 +387,37 @@ def _local_grids(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
 def _peaks(evaluate: Callable[[np.ndarray], np.ndarray], omega: np.ndarray,
            S: np.ndarray, upper: float) -> tuple[np.ndarray, np.ndarray]:
     """Peak values (N, k) and their frequencies of the k = m + 1 sensitivity measures,
-    refined on local grids around each coarse maximum (frequencies within [0, upper])."""
+    refined on local grids around the PEAK_CANDIDATES largest coarse local maxima of each
+    (two peaks of nearly equal height, one of them sharp, are common here: the bending
+    resonance and the Nyquist frequency), frequencies within [0, upper]."""
     values = _sensitivity_measures(S)
     N, _, k = values.shape
-    idx = np.argmax(values, axis=1)
-    best = np.take_along_axis(values, idx[:, None, :], axis=1)[:, 0]
+    C = PEAK_CANDIDATES
+    padded = np.pad(values, ((0, 0), (1, 1), (0, 0)), constant_values=-np.inf)
+    local_max = (values >= padded[:, :-2]) & (values >= padded[:, 2:])
+    idx = np.argsort(-np.where(local_max, values, -np.inf), axis=1, kind="stable")[:, :C]
+    best = np.take_along_axis(values, idx, axis=1)                         # (N, C, k)
     where = omega[idx]
     finite = omega[np.isfinite(omega)]
     pos = np.searchsorted(finite, np.minimum(where, finite[-1]))
     lo = finite[np.clip(pos - 1, 0, None)]
     hi = finite[np.clip(pos + 1, None, len(finite) - 1)]
     for _ in range(REFINE_PASSES):
-        local = np.clip(_local_grids(lo, hi), 0.0, upper)                 # (N, k, P)
+        local = np.clip(_local_grids(lo, hi), 0.0, upper)                 # (N, C, k, P)
         vals = _sensitivity_measures(evaluate(local.reshape(N, -1)))
-        vals = np.diagonal(vals.reshape(N, k, REFINE_POINTS, k), axis1=1, axis2=3)
-        j = np.argmax(vals, axis=1)                                        # (N, k)
-        cand = np.take_along_axis(vals, j[:, None, :], axis=1)[:, 0]
-        w_cand = np.take_along_axis(np.swapaxes(local, 1, 2), j[:, None, :], axis=1)[:, 0]
+        vals = np.diagonal(vals.reshape(N, C, k, REFINE_POINTS, k), axis1=2, axis2=4)
+        j = np.argmax(vals, axis=2)                                        # (N, C, k)
+        cand = np.take_along_axis(vals, j[:, :, None], axis=2)[:, :, 0]
+        w_cand = np.take_along_axis(np.swapaxes(local, 2, 3), j[:, :, None], axis=2)[:, :, 0]
         better = cand > best
         best = np.where(better, cand, best)
         where = np.where(better, w_cand, where)
         step = (hi - lo) / (REFINE_POINTS - 1)
         centre = np.where(np.isfinite(where), where, 0.5 * (lo + hi))
         lo, hi = np.maximum(centre - step, 0.0), np.minimum(centre + step, upper)
-    return best, where
+    top = np.argmax(best, axis=1)[:, None]
+    return (np.take_along_axis(best, top, axis=1)[:, 0],
+            np.take_along_axis(where, top, axis=1)[:, 0])
 
 
 #: The four classical measures, in the order of ``_classical``'s results.
@@ -416,18 +449,25 @@ def _classical(L: np.ndarray, omega: np.ndarray, real_ends: bool, continuous: bo
         return change, t
 
     finite_w = np.where(np.isfinite(omega), omega, np.nan)
-    change, t = crossing(L.imag)
-    re = L.real[:, :-1] + t * (L.real[:, 1:] - L.real[:, :-1])
+    # Real-axis crossings are located on s = 1 / (1 + L), real exactly where L is: bounded
+    # where L passes near a pole on the j-axis (s -> 0 there, where interpolating L would
+    # invent a crossing between two huge values of opposite sign).
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sens = 1.0 / (1.0 + L)
+    change, t = crossing(sens.imag)
+    re = sens.real[:, :-1] + t * (sens.real[:, 1:] - sens.real[:, :-1])
     w_re = finite_w[:, :-1] + t * (finite_w[:, 1:] - finite_w[:, :-1])
     real_pts = np.where(change, re, np.nan)
     where_pts = interval
     w_pts = w_re
     if real_ends:
-        real_pts = np.concatenate([real_pts, L.real[:, [0, -1]]], axis=1)
+        real_pts = np.concatenate([real_pts, sens.real[:, [0, -1]]], axis=1)
         where_pts = np.concatenate([interval, np.full((N, 2, m), -1)], axis=1)
         w_pts = np.concatenate([w_re, omega[:, [0, -1]]], axis=1)
+    # 1 + k L = 0 at L = 1/s - 1: k = s / (s - 1), a critical gain where it is positive.
     with np.errstate(divide="ignore", invalid="ignore"):
-        k = np.where(real_pts < 0.0, -1.0 / real_pts, np.nan)
+        k = real_pts / (real_pts - 1.0)
+    k = np.where(k > 0.0, k, np.nan)
     up_all = np.where(k > 1.0, k, np.inf)
     down_all = np.where(k < 1.0, k, 0.0)
     i_up, i_down = np.argmin(up_all, axis=1), np.argmax(down_all, axis=1)
@@ -529,8 +569,10 @@ def loop_margins(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
         poles = np.linalg.eigvals(A + B @ K_x)
         stable = np.all(poles.real < 0.0, axis=1)
 
+        response = ModalResponse(A, B, C, D, left=-G_y)
+
         def evaluate(w):
-            return _inverse(eye + frequency_response(A, B, C, D, w, sampling, left=-G_y))
+            return _inverse(eye + response(w, sampling))
         upper = np.inf
     else:
         D_m = np.broadcast_to(np.asarray(feedthrough, dtype=float), (N, C.shape[1], m))
@@ -538,10 +580,12 @@ def loop_margins(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
         K_u = -K_y @ D_m
         stable = sampled_spectral_radius(A, B, C, D, K_y, K_u, sampling) < 1.0
 
+        response = ModalResponse(A, B, C, D, left=K_y)
+
         def evaluate(w):
-            P = frequency_response(A, B, C, D, w, sampling, left=K_y)
-            zinv = np.exp(-1j * w * dt)[..., None, None]
-            return _inverse(eye - _inverse(eye - K_u[:, None] * zinv) @ P)
+            # S = (I - X^-1 K_y P)^-1 = (X - K_y P)^-1 X with X = I - K_u z^-1.
+            X = eye - K_u[:, None] * np.exp(-1j * w * dt)[..., None, None]
+            return _inverse(X - response(w, sampling)) @ X
         upper = math.pi / dt
     S = evaluate(omega)
     peaks, where = _peaks(evaluate, omega[0], S, upper)

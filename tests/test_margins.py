@@ -272,3 +272,18 @@ def test_unstable_loops_have_no_margin_and_requirements_are_consistent():
     assert not m.meets_classical[1] and not m.meets_disk[1]
     gain, phase = disk_gain_phase(REQUIRED_DISK_MARGIN)
     assert gain >= 6.0 - 1e-12 and phase == pytest.approx(45.0)
+
+
+@pytest.mark.parametrize("name", ["rigid", "flaperon", "both"])
+@pytest.mark.parametrize("dt", [None, 1e-3])
+def test_classical_margins_dominate_the_loop_at_a_time_disk_margins(name, dt):
+    # A balanced disk of alpha contains the real gains (2 -+ alpha)/(2 +- alpha) and the unit
+    # phases up to 2 atan(alpha/2), so each loop's classical margins are at least its disk's.
+    # Over the envelope with scheduled gains: j-axis poles of the open loop (the neutral
+    # phugoid) and two nearly equal sensitivity peaks both occur here. Tolerance: 0.1 %, the
+    # refined peaks' resolution.
+    m = case_margins(CASES[name], np.linspace(300.0, 2500.0, 400), None, dt=dt)
+    gain, phase = m.disk_gain_margin_db, m.disk_phase_margin_deg
+    assert np.all(np.minimum(m.gain_margin_up_db, m.gain_margin_down_db) >= 0.999 * gain)
+    assert np.all(m.phase_margin_deg >= 0.999 * phase)
+    assert np.all(m.multiloop_disk_margin <= m.disk_margin.min(axis=1) * (1 + 1e-9))
