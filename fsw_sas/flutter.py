@@ -3,9 +3,10 @@
 Starting from a reference velocity (the design velocity of fixed gains, or the lowest velocity
 for the open loop, which always has its unstable pitch-divergence root) the boundary is the
 first velocity, scanning up or down, where the number of unstable closed-loop roots changes:
-located on a grid, then by bisection to ``TOLERANCE_FT_S``. The root that crossed (at the
-velocity just past the boundary, the unstable root nearest the stability limit) is named by
-its eigenvector's state groups (fsw_sas.eigen.group_shares, model units):
+located on a grid, then refined to ``TOLERANCE_FT_S`` (each pass evaluates ``SPLIT`` interior
+velocities of the bracket at once and keeps the sub-interval of the first change). The root
+that crossed (at the velocity just past the boundary, the unstable root nearest the stability
+limit) is named by its eigenvector's state groups (fsw_sas.eigen.group_shares, model units):
 
 - ``body-freedom flutter``: an oscillatory root dominated by the bending states (the free-free
   bending mode, coupled with rigid pitch in mean axes);
@@ -34,8 +35,11 @@ from fsw_sas.cases import DesignCase, law_arrays, loop_arrays
 from fsw_sas.eigen import group_shares
 from fsw_sas.margins import Sampling, sampled_closed_loop
 
-#: Bisection stops when the bracket is narrower than this, ft/s.
+#: Refinement stops when the bracket is narrower than this, ft/s.
 TOLERANCE_FT_S = 0.05
+#: Interior velocities evaluated together per refinement pass (the bracket shrinks SPLIT + 1
+#: times per pass: two passes from the grid's 10 ft/s to 0.04 ft/s).
+SPLIT = 15
 #: Highest and lowest velocities searched, ft/s (inside the model's envelope).
 SEARCH_RANGE = (300.0, 3000.0)
 GRID_POINTS = 271
@@ -108,12 +112,16 @@ def _count(roots: Roots, v: np.ndarray, discrete: bool) -> np.ndarray:
     return _unstable(roots(v)[0], discrete).sum(axis=-1)
 
 
-def _bisect(count: Callable[[np.ndarray], np.ndarray], inside: float, outside: float,
+def _refine(count: Callable[[np.ndarray], np.ndarray], inside: float, outside: float,
             base: int) -> tuple[float, float]:
+    """Narrow [inside, outside] (count ``base`` at ``inside``, another at ``outside``) to the
+    first change seen from ``inside``, SPLIT velocities per pass, to TOLERANCE_FT_S."""
     while abs(outside - inside) > TOLERANCE_FT_S:
-        mid = 0.5 * (inside + outside)
-        inside, outside = (mid, outside) if count(np.array([mid]))[0] == base \
-            else (inside, mid)
+        points = inside + (outside - inside) * np.arange(1, SPLIT + 1) / (SPLIT + 1)
+        changed = count(points) != base
+        j = int(np.argmax(changed)) if changed.any() else SPLIT
+        inside, outside = (float(points[j - 1]) if j > 0 else inside,
+                           float(points[j]) if j < SPLIT else outside)
     return inside, outside
 
 
@@ -152,7 +160,7 @@ def stability_changes(roots: Roots, states: tuple[str, ...], start: float, direc
     counts = count(grid)
     out = []
     for k in np.flatnonzero(counts[1:] != counts[:-1]):
-        inside, outside = _bisect(count, grid[k], grid[k + 1], int(counts[k]))
+        inside, outside = _refine(count, grid[k], grid[k + 1], int(counts[k]))
         gained = counts[k + 1] > counts[k]
         s, mode, shares = _crossing_root(roots, states, outside if gained else inside,
                                          bool(gained), dt)
@@ -182,10 +190,13 @@ def open_loop_changes(flexible: bool = True, search=SEARCH_RANGE) -> list[Bounda
     return stability_changes(roots, states, search[0], "up", search=search)
 
 
-def case_roots(case: DesignCase, design_velocity: float, dt: float | None = None) -> Roots:
+def case_roots(case: DesignCase, design_velocity: float, dt: float | None = None,
+               law: tuple[np.ndarray, ...] | None = None) -> Roots:
     """Roots of ``case``'s loops with gains fixed at ``design_velocity`` ft/s, continuous or
-    the graph's sampled loop at ``dt`` s, as a function of velocity (for the functions above)."""
-    law = law_arrays(case, [design_velocity], design_velocity)
+    the graph's sampled loop at ``dt`` s, as a function of velocity (for the functions above).
+    ``law``: its (G_y, G_thetac, D_m) from fsw_sas.cases.law_arrays, if already computed."""
+    if law is None:
+        law = law_arrays(case, [design_velocity], design_velocity)
 
     def roots(v):
         arrays = loop_arrays(case, v, law=law)
@@ -198,9 +209,10 @@ def case_roots(case: DesignCase, design_velocity: float, dt: float | None = None
 
 
 def case_boundaries(case: DesignCase, design_velocity: float, *, dt: float | None = None,
-                    search=SEARCH_RANGE) -> tuple[Boundary, Boundary]:
+                    search=SEARCH_RANGE, law: tuple[np.ndarray, ...] | None = None
+                    ) -> tuple[Boundary, Boundary]:
     """(upper, lower) first instabilities of ``case`` with gains fixed at ``design_velocity``
-    ft/s, continuous or the graph's sampled loop at ``dt`` s."""
-    roots = case_roots(case, design_velocity, dt)
+    ft/s, continuous or the graph's sampled loop at ``dt`` s (``law`` as in case_roots)."""
+    roots = case_roots(case, design_velocity, dt, law)
     return tuple(first_instability(roots, case.plant_states, design_velocity, d, dt=dt,
                                    search=search) for d in ("up", "down"))

@@ -27,9 +27,9 @@ import scipy.linalg
 
 from fsw_plant.paper import DESIGN_VELOCITY, SHARP_GUST_FT_S, STICK_VARIANCE
 from fsw_plant.parameters import load_parameters
-from fsw_sas.cases import CASES, DesignCase, LoopArrays, arrays_margins, loop_arrays
+from fsw_sas.cases import CASES, DesignCase, LoopArrays, arrays_margins, law_arrays, loop_arrays
 from fsw_sas.eigen import group_shares
-from fsw_sas.flutter import Boundary, case_boundaries
+from fsw_sas.flutter import Boundary, case_roots, first_instability
 from fsw_sas.margins import Margins
 from fsw_sas.riccati import lyapunov_batch
 
@@ -137,7 +137,9 @@ def trade_family(surfaces: str, weights=DEFAULT_WEIGHTS, *, z_t_weight: float = 
     if surfaces not in FAMILY:
         raise ValueError(f"surfaces must be one of {FAMILY}, got {surfaces!r}")
     cases = [CASES[surfaces].weighted(float(w), z_t_weight) for w in weights]
-    arrays = stacked([loop_arrays(c, [design_velocity], design_velocity) for c in cases])
+    laws = [law_arrays(c, [design_velocity], design_velocity) for c in cases]
+    arrays = stacked([loop_arrays(c, [design_velocity], law=law)
+                      for c, law in zip(cases, laws, strict=True)])
     root, zeta = bending_roots(arrays.closed_loop, arrays.case.plant_states)
     lam = np.linalg.eigvals(arrays.closed_loop)
     zeta = np.where(np.abs(root.imag) < 1e-9 * np.abs(root), 1.0, zeta)
@@ -147,8 +149,9 @@ def trade_family(surfaces: str, weights=DEFAULT_WEIGHTS, *, z_t_weight: float = 
     samp = arrays_margins(arrays, dt=dt)
     out = []
     for k, case in enumerate(cases):
-        up = case_boundaries(case, design_velocity)[0]
-        up_s = case_boundaries(case, design_velocity, dt=dt)[0]
+        up, up_s = (first_instability(case_roots(case, design_velocity, step, laws[k]),
+                                      case.plant_states, design_velocity, "up", dt=step)
+                    for step in (None, dt))
         out.append(TradePoint(
             case=case, z_t_dot_weight=case.z_t_dot_weight, z_t_weight=case.z_t_weight,
             bending_root=complex(root[k]), bending_damping=float(zeta[k]), eigenvalues=lam[k],
