@@ -203,21 +203,26 @@ def _modal_weights(lam: np.ndarray, omega: np.ndarray,
                    sampling: Sampling) -> tuple[np.ndarray, np.ndarray]:
     """Per-mode resolvent weights (N, W, n) and the feedthrough factor (N, W)."""
     if sampling.dt is None:
-        s = 1j * np.where(np.isinf(omega), 0.0, omega)
-        delay = np.exp(-s * sampling.delay)
+        infinite = np.isinf(omega)
+        s = 1j * np.where(infinite, 0.0, omega)
         with np.errstate(divide="ignore", invalid="ignore"):
-            weights = delay[..., None] / (s[..., None] - lam[:, None, :])
-        weights = np.where(np.isinf(omega)[..., None], 0.0, weights)
-        return weights, delay
+            weights = 1.0 / (s[..., None] - lam[:, None, :])
+        weights[infinite] = 0.0
+        if sampling.delay == 0.0:
+            return weights, np.ones(omega.shape)
+        delay = np.exp(-s * sampling.delay)
+        return weights * delay[..., None], delay
     dt = sampling.dt
     d, eps = sampling.steps
     z = np.exp(1j * omega * dt)
     zl = lam[:, None, :]
-    b0 = _phi(zl, dt - eps)
-    b1 = np.exp(zl * (dt - eps)) * _phi(zl, eps) if eps > 0.0 else 0.0
-    zd = (z ** -d)[..., None]
-    weights = (b0 * zd + b1 * zd / z[..., None]) / (z[..., None] - np.exp(zl * dt))
-    return weights, z ** (-d - 1)
+    # (B0 z^-d + B1 z^-d-1) / (z - e^(lam dt)) per mode; B1 = 0 without a fractional delay.
+    num = _phi(zl, dt - eps)
+    if eps > 0.0:
+        num = num + np.exp(zl * (dt - eps)) * _phi(zl, eps) / z[..., None]
+    if d:
+        num = num * (z ** -d)[..., None]
+    return num / (z[..., None] - np.exp(zl * dt)), z ** (-d - 1)
 
 
 def _dense_response(A, B, LC, LD, omega, sampling: Sampling) -> np.ndarray:
@@ -424,81 +429,103 @@ def _peaks(evaluate: Callable[[np.ndarray], np.ndarray], omega: np.ndarray,
 CLASSICAL_KINDS = ("gain_up", "gain_down", "phase", "delay")
 
 
+def _group_best(group: np.ndarray, key: np.ndarray, size: int, largest: bool = False
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """For entries with group numbers ``group`` (0..size-1), the position of the smallest
+    (``largest``: the largest) finite ``key`` in each group, -1 for a group without one; and
+    whether each group has one."""
+    pos = np.flatnonzero(np.isfinite(key))
+    order = pos[np.lexsort((-key[pos] if largest else key[pos], group[pos]))]
+    groups, first = np.unique(group[order], return_index=True)
+    best = np.full(size, -1)
+    best[groups] = order[first]
+    return best, best >= 0
+
+
+def _take(x: np.ndarray, best: np.ndarray, has: np.ndarray, fill: float) -> np.ndarray:
+    """x at positions ``best`` where ``has``, else ``fill`` (x may be empty)."""
+    out = np.full(best.shape, fill)
+    out[has] = x[best[has]]
+    return out
+
+
 def _classical(L: np.ndarray, omega: np.ndarray, real_ends: bool, continuous: bool
-               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Critical values of loop-at-a-time loops L (N, W, m) on grids omega (N, W, m).
 
     Returns (values (N, m, 4), interval index (N, m, 4) of the crossing that sets each value,
-    -1 for an end point or none; crossover frequency (N, m) of the phase margin; and the
-    crossing frequency (N, m, 4)). Values: the nearest critical gains above and below 1
-    (as factors; inf / 0 if none), the phase margin (deg; inf if none) and the delay margin
-    (s; continuous only). With ``real_ends`` the first and last points are real in exact
-    arithmetic (w = 0, and w = inf or Nyquist) and count as real-axis points themselves.
+    -1 for an end point or none; and the frequency of that crossing (N, m, 4), NaN if none).
+    Values: the nearest critical gains above and below 1 (as factors; inf / 0 if none), the
+    phase margin (deg; inf if none) and the delay margin (s; continuous only, else NaN). With
+    ``real_ends`` the first and last points are real in exact arithmetic (w = 0, and w = inf
+    or Nyquist) and count as real-axis points themselves. Only the grid intervals where a
+    crossing happens are interpolated.
     """
     N, W, m = L.shape
     if real_ends:
         L = L.copy()
         L[:, 0] = L[:, 0].real
         L[:, -1] = L[:, -1].real
-    interval = np.broadcast_to(np.arange(W - 1)[None, :, None], (N, W - 1, m))
-
-    def crossing(x):
-        change = (x[:, 1:] > 0.0) != (x[:, :-1] > 0.0)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = np.where(change, x[:, :-1] / (x[:, :-1] - x[:, 1:]), 0.0)
-        return change, t
-
     finite_w = np.where(np.isfinite(omega), omega, np.nan)
+
+    def crossings(x):
+        """(n, interval, j, t) of the sign changes of x (N, W, m) along the grid."""
+        n, i, j = np.nonzero((x[:, 1:] > 0.0) != (x[:, :-1] > 0.0))
+        a, b = x[n, i, j], x[n, i + 1, j]
+        return n, i, j, a / (a - b)
+
+    def between(x, n, i, j, t):
+        return x[n, i, j] + t * (x[n, i + 1, j] - x[n, i, j])
+
     # Real-axis crossings are located on s = 1 / (1 + L), real exactly where L is: bounded
     # where L passes near a pole on the j-axis (s -> 0 there, where interpolating L would
     # invent a crossing between two huge values of opposite sign).
     with np.errstate(divide="ignore", invalid="ignore"):
         sens = 1.0 / (1.0 + L)
-    change, t = crossing(sens.imag)
-    re = sens.real[:, :-1] + t * (sens.real[:, 1:] - sens.real[:, :-1])
-    w_re = finite_w[:, :-1] + t * (finite_w[:, 1:] - finite_w[:, :-1])
-    real_pts = np.where(change, re, np.nan)
-    where_pts = interval
-    w_pts = w_re
+    n, i, j, t = crossings(sens.imag)
+    s_re, w_re, where = between(sens.real, n, i, j, t), between(finite_w, n, i, j, t), i
     if real_ends:
-        real_pts = np.concatenate([real_pts, sens.real[:, [0, -1]]], axis=1)
-        where_pts = np.concatenate([interval, np.full((N, 2, m), -1)], axis=1)
-        w_pts = np.concatenate([w_re, omega[:, [0, -1]]], axis=1)
+        nn, jj = (x.ravel() for x in np.meshgrid(np.arange(N), np.arange(m), indexing="ij"))
+        for end in (0, W - 1):
+            n, j = np.concatenate([n, nn]), np.concatenate([j, jj])
+            s_re = np.concatenate([s_re, sens.real[nn, end, jj]])
+            w_re = np.concatenate([w_re, omega[nn, end, jj]])
+            where = np.concatenate([where, np.full(len(nn), -1)])
     # 1 + k L = 0 at L = 1/s - 1: k = s / (s - 1), a critical gain where it is positive.
     with np.errstate(divide="ignore", invalid="ignore"):
-        k = real_pts / (real_pts - 1.0)
-    k = np.where(k > 0.0, k, np.nan)
-    up_all = np.where(k > 1.0, k, np.inf)
-    down_all = np.where(k < 1.0, k, 0.0)
-    i_up, i_down = np.argmin(up_all, axis=1), np.argmax(down_all, axis=1)
+        k = s_re / (s_re - 1.0)
+    group = n * m + j
+    values = np.empty((N * m, 4))
+    index = np.full((N * m, 4), -1)
+    freq = np.full((N * m, 4), np.nan)
+    for col, key, largest, none in ((0, np.where(k > 1.0, k, np.inf), False, np.inf),
+                                    (1, np.where((k > 0.0) & (k < 1.0), k, -np.inf), True,
+                                     0.0)):
+        best, has = _group_best(group, key, N * m, largest)
+        values[:, col] = _take(k, best, has, none)
+        index[has, col] = where[best[has]]
+        freq[has, col] = w_re[best[has]]
 
-    change, t = crossing(np.abs(L) - 1.0)
-    Lc = L[:, :-1] + t * (L[:, 1:] - L[:, :-1])
-    wc = finite_w[:, :-1] + t * (finite_w[:, 1:] - finite_w[:, :-1])
+    with np.errstate(invalid="ignore"):
+        n, i, j, t = crossings(np.abs(L) - 1.0)
+    Lc, wc = between(L, n, i, j, t), between(finite_w, n, i, j, t)
     phase = np.angle(Lc)
-    pm_all = np.where(change, 180.0 - np.degrees(np.abs(phase)), np.inf)
-    i_pm = np.argmin(pm_all, axis=1)
+    group = n * m + j
+    pm = 180.0 - np.degrees(np.abs(phase))
+    best, has = _group_best(group, pm, N * m)
+    values[:, 2] = _take(pm, best, has, np.inf)
+    index[has, 2] = i[best[has]]
+    freq[has, 2] = wc[best[has]]
     if continuous:
         with np.errstate(divide="ignore", invalid="ignore"):
-            lag = np.mod(phase + np.pi, 2.0 * np.pi) / wc
-        delay_all = np.where(change & (wc > 0.0), lag, np.inf)
+            lag = np.where(wc > 0.0, np.mod(phase + np.pi, 2.0 * np.pi) / wc, np.nan)
+        best, has = _group_best(group, lag, N * m)
+        values[:, 3] = _take(lag, best, has, np.inf)
+        index[has, 3] = i[best[has]]
+        freq[has, 3] = wc[best[has]]
     else:
-        delay_all = np.full(pm_all.shape, np.nan)
-    i_delay = np.argmin(np.where(np.isnan(delay_all), np.inf, delay_all), axis=1)
-
-    def pick(a, i):
-        return np.take_along_axis(a, i[:, None], axis=1)[:, 0]
-
-    values = np.stack([pick(up_all, i_up), pick(down_all, i_down), pick(pm_all, i_pm),
-                       pick(delay_all, i_delay)], axis=-1)
-    index = np.stack([pick(where_pts, i_up), pick(where_pts, i_down),
-                      np.where(np.isfinite(pick(pm_all, i_pm)), i_pm, -1),
-                      np.where(np.isfinite(pick(delay_all, i_delay)), i_delay, -1)], axis=-1)
-    index[..., 0] = np.where(np.isfinite(values[..., 0]), index[..., 0], -1)
-    index[..., 1] = np.where(values[..., 1] > 0.0, index[..., 1], -1)
-    freq = np.stack([pick(w_pts, i_up), pick(w_pts, i_down), pick(wc, i_pm),
-                     pick(wc, i_delay)], axis=-1)
-    return values, index, freq
+        values[:, 3] = np.nan
+    return (values.reshape(N, m, 4), index.reshape(N, m, 4), freq.reshape(N, m, 4))
 
 
 def classical_margins(evaluate_loops: Callable[[np.ndarray], np.ndarray], omega: np.ndarray,
