@@ -166,21 +166,25 @@ class ModalResponse:
         self.shape = (N, r, m)
 
     def __call__(self, omega: np.ndarray, sampling: Sampling = Sampling()) -> np.ndarray:
-        """The response (N, W, r, m) at omega (W,) or (N, W) rad/s (see frequency_response)."""
+        """The response (N, W, r, m) at omega (W,) or (N, W) rad/s (see frequency_response);
+        a grid (W,) shared by all systems is evaluated once per chunk, not once per system."""
         N, r, m = self.shape
-        omega = np.broadcast_to(np.asarray(omega, dtype=float), (N, np.shape(omega)[-1]))
-        if sampling.dt is None and sampling.delay > 0.0 and np.isinf(omega).any():
+        omega = np.asarray(omega, dtype=float)
+        grid = omega[None] if omega.ndim == 1 else np.broadcast_to(omega, (N, omega.shape[-1]))
+        if sampling.dt is None and sampling.delay > 0.0 and np.isinf(grid).any():
             raise ValueError("a delayed continuous loop has no response at w = inf")
-        W = omega.shape[1]
+        W = grid.shape[1]
+        shared = grid.shape[0] == 1
         out = np.empty((N, W, r, m), dtype=complex)
         for start in range(0, N, 128):
             sl = slice(start, min(start + 128, N))
-            weights, feed = _modal_weights(self.lam[sl], omega[sl], sampling)
+            weights, feed = _modal_weights(self.lam[sl], grid if shared else grid[sl],
+                                           sampling)
             out[sl] = (weights @ self.terms[sl]).reshape(-1, W, r, m) \
                 + feed[:, :, None, None] * self.LD[sl][:, None]
         for i in self.poor:
-            out[i] = _dense_response(self.A[i], self.B[i], self.LC[i], self.LD[i], omega[i],
-                                     sampling)
+            out[i] = _dense_response(self.A[i], self.B[i], self.LC[i], self.LD[i],
+                                     grid[0 if shared else i], sampling)
         return out
 
 
@@ -201,13 +205,14 @@ def frequency_response(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarra
 
 def _modal_weights(lam: np.ndarray, omega: np.ndarray,
                    sampling: Sampling) -> tuple[np.ndarray, np.ndarray]:
-    """Per-mode resolvent weights (N, W, n) and the feedthrough factor (N, W)."""
+    """Per-mode resolvent weights (N, W, n) and the feedthrough factor (N or 1, W) of modes
+    lam (N, n) at omega (N or 1, W)."""
     if sampling.dt is None:
         infinite = np.isinf(omega)
         s = 1j * np.where(infinite, 0.0, omega)
         with np.errstate(divide="ignore", invalid="ignore"):
             weights = 1.0 / (s[..., None] - lam[:, None, :])
-        weights[infinite] = 0.0
+        weights[np.broadcast_to(infinite, weights.shape[:2])] = 0.0
         if sampling.delay == 0.0:
             return weights, np.ones(omega.shape)
         delay = np.exp(-s * sampling.delay)
@@ -289,6 +294,21 @@ def _inverse(M: np.ndarray) -> np.ndarray:
             out[..., 1, 1] = M[..., 0, 0] * inv_det
             return out
     return np.linalg.inv(M)
+
+
+def _product(M: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """M @ X of stacked (..., m, m), m in (1, 2), in closed form (faster than np.matmul on
+    stacks of tiny matrices)."""
+    m = M.shape[-1]
+    if m == 1:
+        return M * X
+    if m == 2:
+        out = np.empty(np.broadcast_shapes(M.shape, X.shape), dtype=np.result_type(M, X))
+        for i in range(2):
+            for k in range(2):
+                out[..., i, k] = M[..., i, 0] * X[..., 0, k] + M[..., i, 1] * X[..., 1, k]
+        return out
+    return M @ X
 
 
 @dataclass(frozen=True)
@@ -586,9 +606,7 @@ def loop_margins(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
     N, _, m = B.shape
     G_y = np.broadcast_to(np.asarray(G_y, dtype=float), (N, m, C.shape[1]))
     dt = sampling.dt
-    if omega is None:
-        omega = frequency_grid(dt)
-    omega = np.broadcast_to(np.asarray(omega, dtype=float), (N, len(omega)))
+    omega = frequency_grid(dt) if omega is None else np.asarray(omega, dtype=float)
     eye = np.eye(m)
     if dt is None:
         loop = eye - G_y @ D
@@ -612,14 +630,14 @@ def loop_margins(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
         def evaluate(w):
             # S = (I - X^-1 K_y P)^-1 = (X - K_y P)^-1 X with X = I - K_u z^-1.
             X = eye - K_u[:, None] * np.exp(-1j * w * dt)[..., None, None]
-            return _inverse(X - response(w, sampling)) @ X
+            return _product(_inverse(X - response(w, sampling)), X)
         upper = math.pi / dt
     S = evaluate(omega)
-    peaks, where = _peaks(evaluate, omega[0], S, upper)
+    peaks, where = _peaks(evaluate, omega, S, upper)
     with np.errstate(divide="ignore"):
         alpha = np.where(stable[:, None], 1.0 / peaks, 0.0)
     gm_up, gm_down, pm, wc, delay = classical_margins(
-        lambda w: _loops(evaluate(w)), omega[0], _loops(S), dt is None)
+        lambda w: _loops(evaluate(w)), omega, _loops(S), dt is None)
     zero = ~stable[:, None]
     return Margins(
         surfaces=tuple(surfaces), stable=stable,
