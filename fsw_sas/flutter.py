@@ -45,6 +45,10 @@ SEARCH_RANGE = (300.0, 3000.0)
 GRID_POINTS = 271
 #: A continuous root faster than this (1/s) has come through infinity (the algebraic loop).
 ALGEBRAIC_LOOP_1_S = 1e4
+#: Evaluations a case_roots function keeps.
+ROOTS_KEPT = 4
+#: The name of the sampled law's feedthrough mode.
+NYQUIST_MODE = "feedthrough (Nyquist)"
 
 
 @dataclass(frozen=True)
@@ -74,7 +78,13 @@ class Boundary:
                 "becomes": self.becomes}
 
 
-Roots = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+#: roots(v, vectors=True): eigenvalues (N, k) and eigenvectors (N, k, k) of the loops at the
+#: velocities v (N,) ft/s; with vectors=False the eigenvalues and None (cheaper).
+Roots = Callable[..., tuple[np.ndarray, np.ndarray | None]]
+
+
+def _eig(matrices: np.ndarray, vectors: bool) -> tuple[np.ndarray, np.ndarray | None]:
+    return np.linalg.eig(matrices) if vectors else (np.linalg.eigvals(matrices), None)
 
 
 def classify(eigenvalue: complex, vector: np.ndarray, states: tuple[str, ...],
@@ -84,7 +94,7 @@ def classify(eigenvalue: complex, vector: np.ndarray, states: tuple[str, ...],
         groups = group_shares(vector[:, None], states)
     shares = {k: float(v[0]) for k, v in groups.items()}
     if nyquist is not None and abs(eigenvalue.imag) > 0.5 * nyquist:
-        return "feedthrough (Nyquist)", shares
+        return NYQUIST_MODE, shares
     if nyquist is None and abs(eigenvalue) > ALGEBRAIC_LOOP_1_S:
         return "algebraic loop (n_z feedthrough)", shares
     oscillatory = abs(eigenvalue.imag) > 1e-6 * max(abs(eigenvalue), 1.0)
@@ -96,20 +106,13 @@ def classify(eigenvalue: complex, vector: np.ndarray, states: tuple[str, ...],
     return "short period", shares
 
 
-def _continuous_roots(matrices: Callable[[np.ndarray], np.ndarray]) -> Roots:
-    def roots(v):
-        lam, vec = np.linalg.eig(matrices(v))
-        return lam, vec
-    return roots
-
-
 def _unstable(lam: np.ndarray, discrete: bool) -> np.ndarray:
     return (np.abs(lam) > 1.0) if discrete else (lam.real > 0.0)
 
 
 def _count(roots: Roots, v: np.ndarray, discrete: bool) -> np.ndarray:
     """Number of unstable roots at each velocity."""
-    return _unstable(roots(v)[0], discrete).sum(axis=-1)
+    return _unstable(roots(v, vectors=False)[0], discrete).sum(axis=-1)
 
 
 def _refine(count: Callable[[np.ndarray], np.ndarray], inside: float, outside: float,
@@ -144,8 +147,7 @@ def stability_changes(roots: Roots, states: tuple[str, ...], start: float, direc
                       *, dt: float | None = None, search=SEARCH_RANGE) -> list[Boundary]:
     """Every change of the number of unstable roots from ``start`` ft/s towards
     ``direction`` ('up' or 'down') inside ``search`` (see the module doc), nearest first.
-    ``roots(v)`` returns eigenvalues (N, k) and eigenvectors (N, k, k) of the loops at
-    velocities v (N,) ft/s; with ``dt`` s they are sampled-data roots z (the first
+    ``roots`` as ``Roots``; with ``dt`` s they are sampled-data roots z (the first
     len(states) rows of an eigenvector are the aircraft state)."""
     if direction not in ("up", "down"):
         raise ValueError(f"direction must be 'up' or 'down', got {direction!r}")
@@ -185,8 +187,8 @@ def open_loop_changes(flexible: bool = True, search=SEARCH_RANGE) -> list[Bounda
     divergence is unstable everywhere and is the baseline)."""
     states = state_names(("bending",) if flexible else ())
 
-    def roots(v):
-        return np.linalg.eig(linearize_batch(v, flexible=flexible)[0])
+    def roots(v, vectors=True):
+        return _eig(linearize_batch(v, flexible=flexible)[0], vectors)
     return stability_changes(roots, states, search[0], "up", search=search)
 
 
@@ -194,18 +196,39 @@ def case_roots(case: DesignCase, design_velocity: float, dt: float | None = None
                law: tuple[np.ndarray, ...] | None = None) -> Roots:
     """Roots of ``case``'s loops with gains fixed at ``design_velocity`` ft/s, continuous or
     the graph's sampled loop at ``dt`` s, as a function of velocity (for the functions above).
-    ``law``: its (G_y, G_thetac, D_m) from fsw_sas.cases.law_arrays, if already computed."""
+    ``law``: its (G_y, G_thetac, D_m) from fsw_sas.cases.law_arrays, if already computed.
+    The last ROOTS_KEPT evaluations are kept (the same grid is scanned for the sampled loop
+    and, through ``aircraft_roots``, for its aircraft modes)."""
     if law is None:
         law = law_arrays(case, [design_velocity], design_velocity)
 
-    def roots(v):
-        arrays = loop_arrays(case, v, law=law)
-        if dt is None:
-            return np.linalg.eig(arrays.closed_loop)
-        K_y, K_u = arrays.sampled_gains
-        return np.linalg.eig(sampled_closed_loop(arrays.A, arrays.B, arrays.C, arrays.D,
-                                                 K_y, K_u, Sampling(dt)))
+    seen: dict[tuple[bytes, bool], tuple[np.ndarray, np.ndarray | None]] = {}
+
+    def roots(v, vectors=True):
+        key = (np.asarray(v, dtype=float).tobytes(), vectors)
+        if key not in seen:
+            arrays = loop_arrays(case, v, law=law)
+            if dt is None:
+                matrices = arrays.closed_loop
+            else:
+                K_y, K_u = arrays.sampled_gains
+                matrices = sampled_closed_loop(arrays.A, arrays.B, arrays.C, arrays.D, K_y, K_u,
+                                               Sampling(dt))
+            if len(seen) >= ROOTS_KEPT:
+                seen.pop(next(iter(seen)))
+            seen[key] = _eig(matrices, vectors)
+        return seen[key]
     return roots
+
+
+def aircraft_roots(roots: Roots) -> Roots:
+    """``roots`` of a sampled loop with its feedthrough (Nyquist) roots, those above half the
+    Nyquist frequency (arg z > pi/2, as ``classify`` names them), moved to z = 0: the
+    boundaries ``stability_changes`` then finds are the aircraft modes' only."""
+    def without_nyquist(v, vectors=True):
+        lam, vec = roots(v, vectors)
+        return np.where(np.abs(np.angle(lam)) > 0.5 * np.pi, 0.0, lam), vec
+    return without_nyquist
 
 
 def case_boundaries(case: DesignCase, design_velocity: float, *, dt: float | None = None,
