@@ -14,34 +14,62 @@ design through its six outputs, which at the design point equals state feedback)
   fsw_sas.responses.sharp_gust_response);
 - ``boundary_up`` / ``boundary_up_sampled``: the first instability above the design velocity
   with the gains fixed (fsw_sas.flutter), continuous and the graph's sampled loop at dt;
+  ``boundary_up_aircraft``: the sampled loop's first aircraft mode (its feedthrough (Nyquist)
+  roots, which the actuator rate limit holds, left out);
 - ``margins`` / ``margins_sampled``: fsw_sas.margins at the design point.
+
+The recommended design (``recommend``) is the one with the largest bending damping that meets
+every one of ``CRITERIA`` against the unweighted design of the same surfaces (Table 5's):
+
+- ``sampled 6 dB / 45 deg``: MIL-F-9490D's margins, every loop broken at a time, in the loop
+  the graph flies (sampled at dt, the n_z feedthrough compensated);
+- ``flutter margin``: the sampled loop's first aircraft-mode instability at least
+  FLUTTER_MARGIN times the design velocity (MIL-A-8870's 15 % on speed, here for gains fixed
+  at the design point);
+- ``gust q peak``: at most PITCH_GUST_RATIO times the unweighted design's (the attitude
+  SAS keeps its job);
+- ``stick RMS``: no surface more active under the stick noise than in the unweighted design.
+
+``CONTINUOUS_CRITERIA`` asks the first of them of the continuous loop (Eqs. 9/12) instead,
+where the sampled law's feedthrough compensation does not cost the canard its gain margin.
+
+``bending_authority`` and ``reversal_velocity`` give the physics behind the choice: the modal
+controllability of the bending mode from each surface (|T^-1 B|, fsw_sas.modal) and where a
+surface's effect on one state derivative changes sign.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
+import scipy.optimize
 
-from fsw_plant.paper import DESIGN_VELOCITY, SHARP_GUST_FT_S, STICK_VARIANCE
+from fsw_plant.model import SURFACES, linearize_batch, state_names
+from fsw_plant.paper import DESIGN_VELOCITY, DESIGN_WEIGHTS, RHO, SHARP_GUST_FT_S, STICK_VARIANCE
 from fsw_plant.parameters import load_parameters
 from fsw_sas.cases import CASES, DesignCase, LoopArrays, arrays_margins, law_arrays, loop_arrays
+from fsw_sas.control_law import ControlLaw
+from fsw_sas.designs import design_law
 from fsw_sas.eigen import group_shares
-from fsw_sas.flutter import Boundary, case_roots, first_instability
+from fsw_sas.flutter import Boundary, aircraft_roots, case_roots, first_instability
 from fsw_sas.margins import Margins
+from fsw_sas.modal import modal_matrices
 from fsw_sas.riccati import lyapunov_batch
 
 #: Weights on Z_T_dot^2 ((rad/s)^2 per (1/s)^2) of the trade curves: 0, then log-spaced.
 DEFAULT_WEIGHTS = np.concatenate([[0.0], np.logspace(-3.0, 2.0, 16)])
 #: Surface sets of the family (Table 5's designs).
 FAMILY = ("canard", "flaperon", "both")
-#: The recommended structural-mode design: the flaperon alone with this Z_T_dot weight. At
-#: 1000 ft/s it doubles the bending damping of Table 5's flaperon design with less surface
-#: activity, a smaller Z_T gust peak and the same q peak, and keeps 6 dB / 45 deg in the
-#: graph's sampled loop (docs/margins.md has the trade curves behind the choice).
-RECOMMENDED = ("flaperon", 0.2)
+#: The recommended structural-mode design, (surfaces, Z_T_dot weight): what ``recommend``
+#: picks on DEFAULT_WEIGHTS at the design velocity (tests/test_structural.py checks it).
+RECOMMENDED = ("flaperon", 1.0)
+#: Criteria of ``recommend`` (module doc), in order, and their two factors.
+CRITERIA = ("sampled 6 dB / 45 deg", "flutter margin", "gust q peak", "stick RMS")
+CONTINUOUS_CRITERIA = ("continuous 6 dB / 45 deg", *CRITERIA[1:])
+FLUTTER_MARGIN = 1.15
+PITCH_GUST_RATIO = 1.5
 #: Gust response horizon and step, s.
 GUST_HORIZON_S = 3.0
 GUST_STEP_S = 0.002
@@ -62,6 +90,7 @@ class TradePoint:
     gust_z_t_peak: float
     boundary_up: Boundary
     boundary_up_sampled: Boundary
+    boundary_up_aircraft: Boundary
     margins: Margins
     margins_sampled: Margins
     G_x: np.ndarray
@@ -149,15 +178,19 @@ def trade_family(surfaces: str, weights=DEFAULT_WEIGHTS, *, z_t_weight: float = 
     samp = arrays_margins(arrays, dt=dt)
     out = []
     for k, case in enumerate(cases):
-        up, up_s = (first_instability(case_roots(case, design_velocity, step, laws[k]),
-                                      case.plant_states, design_velocity, "up", dt=step)
-                    for step in (None, dt))
+        sampled = case_roots(case, design_velocity, dt, laws[k])
+        up, up_s, up_a = (first_instability(roots, case.plant_states, design_velocity, "up",
+                                            dt=step)
+                          for roots, step in ((case_roots(case, design_velocity, None, laws[k]),
+                                               None), (sampled, dt),
+                                              (aircraft_roots(sampled), dt)))
         out.append(TradePoint(
             case=case, z_t_dot_weight=case.z_t_dot_weight, z_t_weight=case.z_t_weight,
             bending_root=complex(root[k]), bending_damping=float(zeta[k]), eigenvalues=lam[k],
             rms=dict(zip(case.surfaces, map(float, rms[k]), strict=True)),
             gust_q_peak=float(q_peak[k]), gust_z_t_peak=float(z_peak[k]), boundary_up=up,
-            boundary_up_sampled=up_s, margins=_pick(cont, k), margins_sampled=_pick(samp, k),
+            boundary_up_sampled=up_s, boundary_up_aircraft=up_a, margins=_pick(cont, k),
+            margins_sampled=_pick(samp, k),
             G_x=arrays.state_gains[k]))
     return out
 
@@ -169,19 +202,67 @@ def _pick(margins: Margins, k: int) -> Margins:
     return Margins(surfaces=margins.surfaces, **values)
 
 
-def weight_for_damping(surfaces: str, target: float, *, lo: float = 1e-4, hi: float = 1e2,
-                       design_velocity: float = DESIGN_VELOCITY) -> float:
-    """Smallest Z_T_dot weight whose design has bending damping ratio >= ``target`` (bisection
-    in log w; assumes the damping grows with the weight on [lo, hi], as it does here)."""
-    def zeta(w: float) -> float:
-        arrays = loop_arrays(CASES[surfaces].weighted(w), [design_velocity], design_velocity)
-        root, z = bending_roots(arrays.closed_loop, arrays.case.plant_states)
-        return 1.0 if abs(root[0].imag) < 1e-9 * abs(root[0]) else float(z[0])
+def criteria(point: TradePoint, base: TradePoint, design_velocity: float = DESIGN_VELOCITY
+             ) -> dict[str, bool]:
+    """Which of CRITERIA and CONTINUOUS_CRITERIA ``point`` meets against ``base``, the
+    unweighted design of the same surfaces at the same ``design_velocity`` ft/s (module doc)."""
+    boundary = point.boundary_up_aircraft.velocity
+    return {
+        "sampled 6 dB / 45 deg": bool(point.margins_sampled.meets_classical[0]),
+        "continuous 6 dB / 45 deg": bool(point.margins.meets_classical[0]),
+        "flutter margin": boundary is None or boundary >= FLUTTER_MARGIN * design_velocity,
+        "gust q peak": point.gust_q_peak <= PITCH_GUST_RATIO * base.gust_q_peak,
+        "stick RMS": all(point.rms[s] <= base.rms[s] * (1.0 + 1e-9) for s in point.rms),
+    }
 
-    if zeta(hi) < target:
-        raise ValueError(f"no weight up to {hi:g} gives bending damping {target:g}")
-    a, b = math.log(lo), math.log(hi)
-    for _ in range(40):
-        mid = 0.5 * (a + b)
-        a, b = (a, mid) if zeta(math.exp(mid)) >= target else (mid, b)
-    return math.exp(b)
+
+def recommend(trades: dict[str, list[TradePoint]], required: tuple[str, ...] = CRITERIA,
+              design_velocity: float = DESIGN_VELOCITY) -> TradePoint | None:
+    """The design of the largest bending damping (the first on a tie) among the trade families
+    (surfaces -> points, each starting with its unweighted design) that meets every
+    ``required`` criterion (names of ``criteria``); None if none does."""
+    best = None
+    for points in trades.values():
+        base = points[0]
+        if base.z_t_dot_weight != 0.0:
+            raise ValueError("each trade family must start with its unweighted design")
+        for p in points:
+            met = criteria(p, base, design_velocity)
+            if all(met[name] for name in required) and (
+                    best is None or p.bending_damping > best.bending_damping):
+                best = p
+    return best
+
+
+def recommended_law(velocity_ft_s: float = DESIGN_VELOCITY) -> ControlLaw:
+    """The recommended design (RECOMMENDED) at ``velocity_ft_s`` as the law the graph flies
+    (fsw_sas.designs.design_law on the flexible model through its six outputs)."""
+    surfaces, weight = RECOMMENDED
+    gamma, beta = DESIGN_WEIGHTS[surfaces]
+    return design_law(velocity_ft_s, flexible=True, rho=RHO, gamma=gamma, beta=beta,
+                      z_t_dot_weight=weight)
+
+
+def bending_authority(velocities) -> dict[str, np.ndarray]:
+    """|T^-1 B| of the open-loop bending mode (the root whose eigenvector is most bending;
+    unit-length eigenvectors) from each surface at ``velocities`` ft/s: how strongly each
+    surface drives the bending mode (paper Eq. 13), per rad."""
+    v = np.atleast_1d(np.asarray(velocities, dtype=float))
+    A, B, _, _ = linearize_batch(v, flexible=True)
+    _, TiB, T = modal_matrices(A, B[:, :, :len(SURFACES)], np.eye(A.shape[-1]))
+    i = np.argmax(group_shares(T, state_names(("bending",)))["bending"], axis=-1)
+    rows = np.abs(np.take_along_axis(TiB, i[:, None, None], axis=1)[:, 0])
+    return {s: rows[:, k] for k, s in enumerate(SURFACES)}
+
+
+def reversal_velocity(surface: str, state: str, lo: float, hi: float) -> float | None:
+    """The velocity (ft/s) in [lo, hi] where ``surface``'s effect on d(``state``)/dt (its
+    column of B on the flexible model) changes sign, None if it keeps its sign there."""
+    states = state_names(("bending",))
+    row, col = states.index(state), SURFACES.index(surface)
+
+    def b(v: float) -> float:
+        return float(linearize_batch(np.array([v]), flexible=True)[1][0, row, col])
+    if b(lo) * b(hi) > 0.0:
+        return None
+    return float(scipy.optimize.brentq(b, lo, hi, xtol=1e-3))
