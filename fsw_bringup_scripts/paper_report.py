@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from fsw_bringup_scripts.paper_tables import Row, compute
 from fsw_plant import paper
@@ -313,7 +314,16 @@ def write_tables_json(out: Path, result: dict, claims: list[dict]) -> None:
 
 
 def reproduce(out: Path, progress=print) -> dict:
-    """Compute everything and write it into ``out``; returns the tables.json document."""
+    """Compute everything and write it into ``out``; returns the tables.json document.
+
+    BLAS runs single-threaded meanwhile: every matrix here is small, and threads only add
+    synchronization (on a busy 2-core machine a 9x9 expm took 12 ms with two, 12 us with one).
+    """
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _reproduce(out, progress)
+
+
+def _reproduce(out: Path, progress) -> dict:
     from fsw_bringup_scripts import beyond_paper, paper_figures
     from fsw_plant import load_parameters
 
