@@ -68,8 +68,8 @@ def specs() -> tuple[ParamSpec, ...]:
         ParamSpec("tau_n", load_parameters().stick_time_constant, "stick Gauss-Markov time "
                   "constant (default: fitted)" + later, "s", above=0.0),
         ParamSpec("z_t_dot_weight", 0.0, "weight on the wing-tip bending rate Z_T_dot in the "
-                  "cost (flexible_design only; 0 = the paper's designs; docs/margins.md "
-                  "recommends 0.2 with the flaperon)" + later, low=0.0),
+                  "cost (flexible_design only; 0 = the paper's designs; the recommended "
+                  "structural-mode design: docs/margins.md)" + later, low=0.0),
         ParamSpec("z_t_weight", 0.0, "weight on the wing-tip deflection Z_T in the cost "
                   "(flexible_design only)" + later, low=0.0),
         ParamSpec("schedule_file", "", "JSON schedule to load instead of synthesizing",
