@@ -3,6 +3,9 @@ physics stated beside it holds, and the recommended law flies in the graph's loo
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -110,3 +113,13 @@ def test_the_recommended_law_is_the_trade_design_and_flies_in_the_graphs_loop(tr
 def test_recommend_needs_each_family_to_start_unweighted(trades):
     with pytest.raises(ValueError, match="unweighted"):
         recommend({"flaperon": trades["flaperon"][1:]})
+
+
+def test_the_docs_state_this_recommendation_and_no_table_of_model_numbers():
+    # docs/margins.md keeps methods and explanations; the numbers are fsw-paper's report.
+    text = (Path(__file__).resolve().parents[1] / "docs" / "margins.md").read_text()
+    flat = " ".join(text.split())
+    family, weight = RECOMMENDED
+    assert f"the {family} alone with `z_t_dot_weight = {weight:g}`" in flat
+    assert f"`z_t_dot_weight: {weight:g}`" in flat
+    assert not re.search(r"^\|(\s*:?-+:?\s*\|)+\s*$", text, re.MULTILINE), "a table"
