@@ -20,8 +20,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from fsw_gust.gusts import DRYDEN_HIGH_ALTITUDE_LENGTH_FT, dryden_vertical
+from fsw_gust.signals import SignalConfig
+from fsw_gust.stick import stick_noise
 from fsw_plant import paper
 from fsw_plant.actuators import DEFAULT_LIMITS
+from fsw_plant.contract.units import M_PER_FT
+from fsw_plant.model import SURFACES
+from fsw_plant.parameters import load_parameters
 from fsw_sas.cases import (
     CASES,
     DesignCase,
@@ -45,7 +51,7 @@ from fsw_sas.margins import (
     REQUIRED_PHASE_MARGIN_DEG,
     Margins,
 )
-from fsw_sas.saturated import departure_velocity, profile_departure, velocity_ramp
+from fsw_sas.saturated import departure_velocity, fixed_law, profile_departure, velocity_ramp
 from fsw_sas.structural import (
     CONTINUOUS_CRITERIA,
     CRITERIA,
@@ -79,6 +85,10 @@ LIMITED_HORIZON_S = 5.0
 SCHEDULED_WEIGHTS = (0.0, 0.3, 1.0, 3.0)
 #: The fsw-envelope scenario's velocity profile: from, to (ft/s) and acceleration (ft/s^2).
 ENVELOPE_RAMP = (600.0, 2400.0, 30.0)
+#: Its disturbances: the gust node's default Dryden turbulence (RMS, m/s; scale length
+#: MIL-HDBK-1797's, the filter at the design velocity) and the paper's stick noise, seeded.
+DRYDEN_SIGMA_M_S = SignalConfig.__dataclass_fields__["dryden_sigma"].default
+ENVELOPE_SEED = 0
 #: The case the graph flies by default (fsw_sas.designs.design_law at 1000 ft/s).
 GRAPH_CASE = "rigid"
 GAINS = {"fixed": paper.DESIGN_VELOCITY, "scheduled": None}
@@ -153,6 +163,18 @@ def _scheduled_damping(case: DesignCase) -> np.ndarray:
     return np.where(np.abs(root.imag) < 1e-9 * np.abs(root), 1.0, zeta)
 
 
+def envelope_disturbances(steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """(gust ft/s, stick rad/s) per step of the offline fsw-envelope run: Dryden vertical
+    turbulence of DRYDEN_SIGMA_M_S RMS (its filter at the design velocity, seed ENVELOPE_SEED)
+    and the Gauss-Markov stick noise (Table 6's variance, the fitted tau_n, seed + 1), as the
+    gust node makes them by default."""
+    gust = dryden_vertical(steps, GRAPH_DT_S, DRYDEN_SIGMA_M_S / M_PER_FT,
+                           DRYDEN_HIGH_ALTITUDE_LENGTH_FT, paper.DESIGN_VELOCITY, ENVELOPE_SEED)
+    stick = stick_noise(steps, GRAPH_DT_S, variance=paper.STICK_VARIANCE,
+                        tau=load_parameters().stick_time_constant, seed=ENVELOPE_SEED + 1)
+    return gust, stick
+
+
 def compute(progress: Callable[[str], object] = print) -> dict:
     """Every figure of the beyond-the-paper sections (arrays and plain numbers)."""
     t0 = time.perf_counter()
@@ -203,9 +225,17 @@ def compute(progress: Callable[[str], object] = print) -> dict:
     progress(f"  stability boundaries, rate-limited departures "
              f"({time.perf_counter() - t0:.1f} s)")
     profile = velocity_ramp(*ENVELOPE_RAMP, GRAPH_DT_S)
+    gust, stick = envelope_disturbances(len(profile))
     envelope = {lim: profile_departure(CASES[GRAPH_CASE], V, profile, GRAPH_DT_S,
-                                       limits=DEFAULT_LIMITS if lim else None)
+                                       limits=DEFAULT_LIMITS if lim else None, gust_ft_s=gust,
+                                       theta_c=stick)
                 for lim in (True, False)}
+    law = fixed_law(CASES[GRAPH_CASE], V)
+    column = SURFACES.index(law.surfaces[0])
+    stick_rate = {
+        "rms_deg_s": float(np.degrees(abs(law.K_c[0]) * np.sqrt(paper.STICK_VARIANCE * 2.0 / (
+            load_parameters().stick_time_constant * GRAPH_DT_S)))),
+        "limit_deg_s": float(np.degrees(DEFAULT_LIMITS.rate[column]))}
     progress(f"  the graph's fixed-gain departure, offline ({time.perf_counter() - t0:.1f} s)")
     trades = {fam: trade_family(fam, DEFAULT_WEIGHTS, dt=GRAPH_DT_S) for fam in FAMILY}
     fam, weight = RECOMMENDED
@@ -227,7 +257,7 @@ def compute(progress: Callable[[str], object] = print) -> dict:
     progress(f"  structural-mode designs ({time.perf_counter() - t0:.1f} s)")
     return {"sweeps": sweeps, "points": points, "interp": interp, "feed": feed,
             "limits": limits, "boundaries": boundaries, "open_loop": open_loop,
-            "limited": limited, "envelope": envelope,
+            "limited": limited, "envelope": envelope, "stick_rate": stick_rate,
             "trades": trades, "recommended": rec, "picks": picks, "rec_sweeps": rec_sweeps,
             "scheduled_weights": scheduled_weights, "physics": physics,
             "seconds": time.perf_counter() - t0}
@@ -527,8 +557,10 @@ def _boundary_sections(result: dict) -> list[str]:
     out.append(
         f"The fsw-envelope scenario's fixed-gain run, flown offline: {CASES[GRAPH_CASE].label} "
         f"(the graph's default law), gains fixed at {V:g} ft/s, accelerating from {start:g} "
-        f"to {stop:g} ft/s at {accel:g} ft/s^2 from the sharp gust's initial condition, no "
-        "turbulence, the plant re-linearized every 1 ft/s "
+        f"to {stop:g} ft/s at {accel:g} ft/s^2 from the sharp gust's initial condition, in "
+        f"Dryden turbulence ({DRYDEN_SIGMA_M_S:g} m/s RMS, L = "
+        f"{DRYDEN_HIGH_ALTITUDE_LENGTH_FT:g} ft, seed {ENVELOPE_SEED}) with the stick noise "
+        f"(V = {paper.STICK_VARIANCE:g} (rad/s)^2), the plant re-linearized every 1 ft/s "
         "(fsw_sas.saturated.profile_departure; the graph's comparison calls it with the "
         "scenario's own gust and stick sequences). Beside it, the linear boundaries of the "
         "same sampled loop:\n")
@@ -553,6 +585,15 @@ def _boundary_sections(result: dict) -> list[str]:
         "the graph's departure is to be compared with this nonlinear prediction of the same "
         "loop, profile and disturbances; it meets the linear boundary only as the "
         "acceleration goes to zero.\n")
+    rate = result["stick_rate"]
+    out.append(
+        "The limits are active from the start because of the stick noise, not the loop: "
+        "the Gauss-Markov stick is not differentiable, and sampled at dt its increments "
+        "reach the surfaces through the law's direct stick gain K_c, a commanded surface "
+        f"rate of RMS abs(K_c) sigma sqrt(2 / (tau_n dt)) = {rate['rms_deg_s']:.0f} deg/s "
+        f"against the {rate['limit_deg_s']:.0f} deg/s rate limit (here "
+        f"{result['envelope'][True].limited_fraction:.0%} of the steps flown with a limit "
+        "active). A run in the paper's stick noise at 1 ms is rate-limited at every speed.\n")
     return out
 
 
@@ -715,8 +756,9 @@ def document(result: dict) -> dict:
         "feedthrough": result["feed"], "boundaries": boundaries,
         "open_loop": result["open_loop"], "trade": trade,
         "limited_departure_ft_s": {n: v for n, (v, _) in result["limited"].items()},
-        "envelope": {"case": GRAPH_CASE, "ramp_ft_s_ft_s2": ENVELOPE_RAMP, **envelope},
-        "physics": result["physics"],
+        "envelope": {"case": GRAPH_CASE, "ramp_ft_s_ft_s2": ENVELOPE_RAMP,
+                     "dryden_sigma_m_s": DRYDEN_SIGMA_M_S, "seed": ENVELOPE_SEED, **envelope},
+        "physics": result["physics"], "stick_rate": result["stick_rate"],
         "recommended": {"surfaces": fam, "z_t_dot_weight": weight,
                         "criteria": criteria(result["recommended"], base),
                         "design": _trade_row(result["recommended"]),
