@@ -51,6 +51,7 @@ from fsw_sas.margins import (
     REQUIRED_PHASE_MARGIN_DEG,
     Margins,
 )
+from fsw_sas.saturated import TOLERANCE_FT_S as DEPARTURE_TOLERANCE_FT_S
 from fsw_sas.saturated import departure_velocity, fixed_law, profile_departure, velocity_ramp
 from fsw_sas.structural import (
     CONTINUOUS_CRITERIA,
@@ -536,7 +537,8 @@ def _boundary_sections(result: dict) -> list[str]:
         f"deg/s, {60.0 * GRAPH_DT_S:g} deg per step) holds it to a small limit cycle. Flown "
         "with the limits (fsw_sas.saturated.departure_velocity: frozen velocity, gains fixed "
         f"at {V:g} ft/s, from the sharp gust, departure = the plant's bounds within "
-        f"{LIMITED_HORIZON_S:g} s, to 2 ft/s), the graph's loop departs near the first "
+        f"{LIMITED_HORIZON_S:g} s, to {DEPARTURE_TOLERANCE_FT_S:g} ft/s), the graph's loop "
+        "departs near the first "
         "aircraft-mode boundary instead:\n")
     lines = ["| design | sampled linear boundary ft/s | first aircraft mode ft/s | departs "
              "with the limits ft/s | above the aircraft mode | reason | steps with a limit "

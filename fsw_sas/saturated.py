@@ -39,7 +39,7 @@ from fsw_sas.flutter import Boundary, Roots, aircraft_roots, case_roots, stabili
 from fsw_sas.offline import SampledResponse, fly
 
 #: Bracket width at which ``departure_velocity`` stops, ft/s.
-TOLERANCE_FT_S = 2.0
+TOLERANCE_FT_S = 4.0
 #: First step of the bracket search from a guess, as a fraction of the guess (doubling).
 GUESS_STEP = 0.01
 #: ``profile_departure`` re-linearizes the plant when the speed has moved this much, ft/s.
