@@ -499,10 +499,11 @@ def _feedthrough_sections(result: dict) -> list[str]:
         f"actuator inputs of the sampled loop at dt = {GRAPH_DT_S:g} s that keep 6 dB / 45 deg "
         f"at {V:g} ft/s; 'none' = fails already at the smallest value (dt = 0.1 ms, no delay). "
         "A delay between k and k+1 samples moves the measured feedthrough by one sample at "
-        "the instant it reaches k+1, so the limits sit just under whole samples. The "
+        "the instant it reaches k+1, so a limit the feedthrough sets sits just under a whole "
+        "sample. The "
         "continuous loop keeps 6 dB under no delay at all where abs(L_i(inf)) > 1/2 (a delay "
         "turns the feedthrough loop into a circle of that radius): "
-        f"{', '.join(neutral) if neutral else 'no design here'}.\n")
+        f"{'; '.join(neutral) if neutral else 'no design here'}.\n")
     lines = ["| design | dt, classical | dt, disk | delay, classical | delay, disk |",
              "|---|---|---|---|---|"]
     for name in ORDER:

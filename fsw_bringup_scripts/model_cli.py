@@ -4,7 +4,7 @@
     fsw-model export --velocity 1000 [--rigid] --output model.json|.npz|.mat
     fsw-model locus --from 500 --to 2000 --points 300 --output fig1.png [--rigid]
     fsw-model margins --velocity 1400 [--design-velocity 1000] --design rigid|canard|flaperon|both
-                      [--rigid] [--dt 0.001] [--delay 0] [--json]
+                      [--z-t-dot-weight 0] [--rigid] [--dt 0.001] [--delay 0] [--json]
 
 Velocities in ft/s. Export writes A, B (surfaces flaperon, canard), B_gust, C, D (surfaces),
 D_gust with the state, input, disturbance and output names (paper's units: ft, slug, s,
@@ -12,7 +12,8 @@ rad; the gust in ft/s). Margins (fsw_sas.margins) are those at the actuator inpu
 design's output-feedback loop at --velocity with gains designed at --design-velocity (default
 the paper's 1000 ft/s; give --velocity again for scheduled gains), on the flexible aircraft
 (--rigid: the rigid design on the rigid aircraft), continuous or the graph's sampled law at
---dt s with an input delay of --delay s: per loop the balanced disk margin and its gain (dB)
+--dt s with an input delay of --delay s; --z-t-dot-weight adds Z_T_dot^2 to the cost of a
+flexible design (fsw_sas.structural). Per loop the balanced disk margin and its gain (dB)
 and phase (deg) margins, the classical margins, and the multiloop disk margin. In --json,
 an unbounded margin is the string "inf" and one that does not apply is null. Errors print
 one line on stderr and exit with status 2 (bad arguments) or 1 (the work failed).
@@ -92,6 +93,8 @@ def build_parser() -> argparse.ArgumentParser:
                          help="ft/s the gains are designed at (default 1000)")
     margins.add_argument("--design", choices=("rigid", "canard", "flaperon", "both"),
                          required=True)
+    margins.add_argument("--z-t-dot-weight", type=_weight, default=0.0,
+                         help="weight on Z_T_dot in the cost (canard, flaperon, both only)")
     margins.add_argument("--rigid", action="store_true",
                          help="rigid aircraft (only with --design rigid)")
     margins.add_argument("--dt", type=_seconds(False), default=None,
@@ -114,6 +117,17 @@ def _seconds(zero_ok: bool):
             raise argparse.ArgumentTypeError(f"must be {bound} and <= 1 s, got {text}")
         return value
     return parse
+
+
+def _weight(text: str) -> float:
+    """argparse type: a cost weight, finite and >= 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not 0.0 <= value < float("inf"):
+        raise argparse.ArgumentTypeError(f"must be finite and >= 0, got {text}")
+    return value
 
 
 def model_document(velocity_ft_s: float, *, flexible: bool) -> dict:
@@ -198,12 +212,12 @@ def margins_document(args) -> dict:
     )
 
     name = "rigid/rigid" if args.rigid else args.design
-    case = CASES[name]
+    case = CASES[name].weighted(args.z_t_dot_weight) if args.z_t_dot_weight else CASES[name]
     design_velocity = DESIGN_VELOCITY if args.design_velocity is None else args.design_velocity
     margins = case_margins(case, [args.velocity], design_velocity, dt=args.dt, delay=args.delay)
     return {
         "velocity_ft_s": args.velocity, "design_velocity_ft_s": design_velocity,
-        "design": args.design, "case": case.label,
+        "design": args.design, "z_t_dot_weight": args.z_t_dot_weight, "case": case.label,
         "aircraft": "flexible" if case.plant_flexible else "rigid",
         "outputs": list(case.outputs), "dt_s": args.dt, "delay_s": args.delay,
         **margins.row(0),
@@ -259,6 +273,9 @@ def _margins(args) -> None:
     if args.rigid and args.design != "rigid":
         raise CliError("fsw-model: error: argument --rigid: the rigid aircraft flies only "
                        "--design rigid", status=2)
+    if args.z_t_dot_weight and args.design == "rigid":
+        raise CliError("fsw-model: error: argument --z-t-dot-weight: the rigid design has no "
+                       "bending state (use canard, flaperon or both)", status=2)
     if args.delay and args.dt is None:
         raise CliError("fsw-model: error: argument --delay: needs --dt (the delay of the "
                        "continuous loop is its delay margin)", status=2)

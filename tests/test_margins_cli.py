@@ -51,6 +51,15 @@ def test_scheduled_continuous_rigid_aircraft_and_unbounded_margins(capsys):
     assert doc["stable"] and doc["meets_mil_f_9490d"]["classical"]
 
 
+def test_a_z_t_dot_weight_gives_the_weighted_design(capsys):
+    doc = _json(capsys, ["margins", "--velocity", "1000", "--design", "flaperon",
+                         "--z-t-dot-weight", "1", "--dt", "0.001", "--json"])
+    ref = case_margins(CASES["flaperon"].weighted(1.0), [1000.0], 1000.0, dt=0.001)
+    assert doc["z_t_dot_weight"] == 1.0 and "Z_T_dot weight 1" in doc["case"]
+    assert doc["multiloop"]["disk_margin"] == pytest.approx(ref.multiloop_disk_margin[0],
+                                                            rel=1e-12)
+
+
 def test_table_without_json(capsys):
     assert main(["margins", "--velocity", "1000", "--design", "canard", "--dt", "0.001"]) == 0
     out = capsys.readouterr().out
@@ -68,6 +77,10 @@ def test_table_without_json(capsys):
     (["margins", "--velocity", "1000", "--design-velocity", "0", "--design", "both"],
      "--design-velocity"),
     (["margins", "--design", "both"], "--velocity"),
+    (["margins", "--velocity", "1000", "--design", "both", "--z-t-dot-weight", "-1"],
+     "--z-t-dot-weight"),
+    (["margins", "--velocity", "1000", "--design", "rigid", "--z-t-dot-weight", "1"],
+     "--z-t-dot-weight"),
 ])
 def test_bad_arguments_name_the_argument_in_one_line_and_exit_2(capsys, argv, argument):
     assert main(argv) == 2
