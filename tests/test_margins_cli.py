@@ -64,7 +64,7 @@ def test_table_without_json(capsys):
     assert main(["margins", "--velocity", "1000", "--design", "canard", "--dt", "0.001"]) == 0
     out = capsys.readouterr().out
     assert "canard" in out and "multiloop" in out and "MIL-F-9490D" in out
-    assert "NOT met" in out  # the canard design's sampled loop keeps only ~4.5 dB upward
+    assert "NOT met" in out  # the canard design's sampled loop keeps under 6 dB upward
 
 
 @pytest.mark.parametrize(("argv", "argument"), [
