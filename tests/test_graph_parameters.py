@@ -51,24 +51,27 @@ def test_scheduler_follows_the_plant(ros_context):
 
 
 def test_the_scheduler_builds_the_structural_mode_design(ros_context):
-    """The recommended structural-mode design (flaperon, Z_T_dot weight 0.2) from the
+    """The recommended structural-mode design (fsw_sas.structural.RECOMMENDED) from the
     scheduler's own schedule, pushed into the SAS by a reload."""
     from std_srvs.srv import Trigger
 
-    from fsw_sas.designs import design_law
+    from fsw_plant.paper import DESIGN_WEIGHTS
+    from fsw_sas.structural import RECOMMENDED, recommended_law
 
+    family, weight = RECOMMENDED
+    gamma, beta = DESIGN_WEIGHTS[family]
     sas = SasNode(ros_context)
     scheduler = GainSchedulerNode(ros_context, local_nodes={"fsw_sas": sas}, parameter_overrides=[
         Parameter(k, value=v) for k, v in {
-            "grid_ft_s": [900.0, 1000.0, 1100.0], "flexible_design": True, "gamma": 1.0,
-            "beta": 0.0, "z_t_dot_weight": 0.2, "velocity_ft_s": 1000.0}.items()])
+            "grid_ft_s": [900.0, 1000.0, 1100.0], "flexible_design": True, "gamma": gamma,
+            "beta": beta, "z_t_dot_weight": weight, "velocity_ft_s": 1000.0}.items()])
     try:
         reply = scheduler._on_reload(Trigger.Request(), Trigger.Response())
-        assert reply.success and "Z_T_dot weight 0.2" in reply.message, reply.message
-        expected = design_law(1000.0, flexible=True, gamma=1.0, beta=0.0, z_t_dot_weight=0.2)
+        assert reply.success and f"Z_T_dot weight {weight:g}" in reply.message, reply.message
+        expected = recommended_law(1000.0)
         np.testing.assert_allclose(sas.get_parameter("gains.G_y").value,
                                    expected.G_y.ravel(), rtol=1e-8)
-        assert list(sas.get_parameter("gains.surfaces").value) == ["flaperon"]
+        assert tuple(sas.get_parameter("gains.surfaces").value) == expected.surfaces
     finally:
         for node in (scheduler, sas):
             node.destroy_node()
