@@ -249,7 +249,8 @@ def compute(progress: Callable[[str], object] = print) -> dict:
     for w in sorted({*SCHEDULED_WEIGHTS, weight}):
         case = CASES[fam].weighted(w)
         m = sweep(case, "scheduled", "sampled")
-        scheduled_weights[w] = {"classical": intervals(SWEEP, m.meets_classical),
+        scheduled_weights[w] = {"stable": intervals(SWEEP, m.stable),
+                                "classical": intervals(SWEEP, m.meets_classical),
                                 "disk": intervals(SWEEP, m.meets_disk),
                                 "damping": _scheduled_damping(case)}
     physics = {"bending_reversal_ft_s": reversal_velocity("flaperon", "Z_T_dot", 300.0, V + 500.0),
@@ -682,12 +683,15 @@ def _structural_sections(result: dict, figures: dict[str, str]) -> list[str]:
     out.append(
         "In a schedule the weight pays where the flaperon has bending authority, away from "
         "its bending-force reversal. The scheduled designs with the recommended surfaces, by "
-        "weight: where they keep 6 dB / 45 deg in the sampled loop (ft/s), and their bending "
+        "weight: where their sampled loop is stable and where it keeps 6 dB / 45 deg (ft/s), "
+        "and their bending "
         "damping at " + ", ".join(f"{v:g}" for v in TABLE_VELOCITIES) + " ft/s (1 = the "
         "bending root is real, overdamped):\n")
-    lines = ["| z_t_dot_weight | classical | disk | bending damping |", "|---:|---|---|---|"]
+    lines = ["| z_t_dot_weight | stable | classical | disk | bending damping |",
+             "|---:|---|---|---|---|"]
     for w, d in result["scheduled_weights"].items():
-        lines.append(f"| {w:g} | {_spans(d['classical'])} | {_spans(d['disk'])} | "
+        lines.append(f"| {w:g} | {_spans(d['stable'])} | {_spans(d['classical'])} | "
+                     f"{_spans(d['disk'])} | "
                      + ", ".join(f"{z:.3f}" for z in d["damping"]) + " |")
     out.append("\n".join(lines) + "\n")
     gains = "; ".join(f"{s}: " + ", ".join(f"{g:.4g}" for g in row)
