@@ -3,9 +3,10 @@
 Starting from a reference velocity (the design velocity of fixed gains, or the lowest velocity
 for the open loop, which always has its unstable pitch-divergence root) the boundary is the
 first velocity, scanning up or down, where the number of unstable closed-loop roots changes:
-located on a grid, then by bisection to ``TOLERANCE_FT_S``. The root that crossed (at the
-velocity just past the boundary, the unstable root nearest the stability limit) is named by
-its eigenvector's state groups (fsw_sas.eigen.group_shares, model units):
+located on a grid, then refined to ``TOLERANCE_FT_S`` (each pass evaluates ``SPLIT`` interior
+velocities of the bracket at once and keeps the sub-interval of the first change). The root
+that crossed (at the velocity just past the boundary, the unstable root nearest the stability
+limit) is named by its eigenvector's state groups (fsw_sas.eigen.group_shares, model units):
 
 - ``body-freedom flutter``: an oscillatory root dominated by the bending states (the free-free
   bending mode, coupled with rigid pitch in mean axes);
@@ -34,13 +35,20 @@ from fsw_sas.cases import DesignCase, law_arrays, loop_arrays
 from fsw_sas.eigen import group_shares
 from fsw_sas.margins import Sampling, sampled_closed_loop
 
-#: Bisection stops when the bracket is narrower than this, ft/s.
+#: Refinement stops when the bracket is narrower than this, ft/s.
 TOLERANCE_FT_S = 0.05
+#: Interior velocities evaluated together per refinement pass (the bracket shrinks SPLIT + 1
+#: times per pass: two passes from the grid's 10 ft/s to 0.04 ft/s).
+SPLIT = 15
 #: Highest and lowest velocities searched, ft/s (inside the model's envelope).
 SEARCH_RANGE = (300.0, 3000.0)
 GRID_POINTS = 271
 #: A continuous root faster than this (1/s) has come through infinity (the algebraic loop).
 ALGEBRAIC_LOOP_1_S = 1e4
+#: Evaluations a case_roots function keeps.
+ROOTS_KEPT = 4
+#: The name of the sampled law's feedthrough mode.
+NYQUIST_MODE = "feedthrough (Nyquist)"
 
 
 @dataclass(frozen=True)
@@ -70,7 +78,13 @@ class Boundary:
                 "becomes": self.becomes}
 
 
-Roots = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+#: roots(v, vectors=True): eigenvalues (N, k) and eigenvectors (N, k, k) of the loops at the
+#: velocities v (N,) ft/s; with vectors=False the eigenvalues and None (cheaper).
+Roots = Callable[..., tuple[np.ndarray, np.ndarray | None]]
+
+
+def _eig(matrices: np.ndarray, vectors: bool) -> tuple[np.ndarray, np.ndarray | None]:
+    return np.linalg.eig(matrices) if vectors else (np.linalg.eigvals(matrices), None)
 
 
 def classify(eigenvalue: complex, vector: np.ndarray, states: tuple[str, ...],
@@ -80,7 +94,7 @@ def classify(eigenvalue: complex, vector: np.ndarray, states: tuple[str, ...],
         groups = group_shares(vector[:, None], states)
     shares = {k: float(v[0]) for k, v in groups.items()}
     if nyquist is not None and abs(eigenvalue.imag) > 0.5 * nyquist:
-        return "feedthrough (Nyquist)", shares
+        return NYQUIST_MODE, shares
     if nyquist is None and abs(eigenvalue) > ALGEBRAIC_LOOP_1_S:
         return "algebraic loop (n_z feedthrough)", shares
     oscillatory = abs(eigenvalue.imag) > 1e-6 * max(abs(eigenvalue), 1.0)
@@ -92,28 +106,25 @@ def classify(eigenvalue: complex, vector: np.ndarray, states: tuple[str, ...],
     return "short period", shares
 
 
-def _continuous_roots(matrices: Callable[[np.ndarray], np.ndarray]) -> Roots:
-    def roots(v):
-        lam, vec = np.linalg.eig(matrices(v))
-        return lam, vec
-    return roots
-
-
 def _unstable(lam: np.ndarray, discrete: bool) -> np.ndarray:
     return (np.abs(lam) > 1.0) if discrete else (lam.real > 0.0)
 
 
 def _count(roots: Roots, v: np.ndarray, discrete: bool) -> np.ndarray:
     """Number of unstable roots at each velocity."""
-    return _unstable(roots(v)[0], discrete).sum(axis=-1)
+    return _unstable(roots(v, vectors=False)[0], discrete).sum(axis=-1)
 
 
-def _bisect(count: Callable[[np.ndarray], np.ndarray], inside: float, outside: float,
+def _refine(count: Callable[[np.ndarray], np.ndarray], inside: float, outside: float,
             base: int) -> tuple[float, float]:
+    """Narrow [inside, outside] (count ``base`` at ``inside``, another at ``outside``) to the
+    first change seen from ``inside``, SPLIT velocities per pass, to TOLERANCE_FT_S."""
     while abs(outside - inside) > TOLERANCE_FT_S:
-        mid = 0.5 * (inside + outside)
-        inside, outside = (mid, outside) if count(np.array([mid]))[0] == base \
-            else (inside, mid)
+        points = inside + (outside - inside) * np.arange(1, SPLIT + 1) / (SPLIT + 1)
+        changed = count(points) != base
+        j = int(np.argmax(changed)) if changed.any() else SPLIT
+        inside, outside = (float(points[j - 1]) if j > 0 else inside,
+                           float(points[j]) if j < SPLIT else outside)
     return inside, outside
 
 
@@ -136,8 +147,7 @@ def stability_changes(roots: Roots, states: tuple[str, ...], start: float, direc
                       *, dt: float | None = None, search=SEARCH_RANGE) -> list[Boundary]:
     """Every change of the number of unstable roots from ``start`` ft/s towards
     ``direction`` ('up' or 'down') inside ``search`` (see the module doc), nearest first.
-    ``roots(v)`` returns eigenvalues (N, k) and eigenvectors (N, k, k) of the loops at
-    velocities v (N,) ft/s; with ``dt`` s they are sampled-data roots z (the first
+    ``roots`` as ``Roots``; with ``dt`` s they are sampled-data roots z (the first
     len(states) rows of an eigenvector are the aircraft state)."""
     if direction not in ("up", "down"):
         raise ValueError(f"direction must be 'up' or 'down', got {direction!r}")
@@ -152,7 +162,7 @@ def stability_changes(roots: Roots, states: tuple[str, ...], start: float, direc
     counts = count(grid)
     out = []
     for k in np.flatnonzero(counts[1:] != counts[:-1]):
-        inside, outside = _bisect(count, grid[k], grid[k + 1], int(counts[k]))
+        inside, outside = _refine(count, grid[k], grid[k + 1], int(counts[k]))
         gained = counts[k + 1] > counts[k]
         s, mode, shares = _crossing_root(roots, states, outside if gained else inside,
                                          bool(gained), dt)
@@ -177,30 +187,55 @@ def open_loop_changes(flexible: bool = True, search=SEARCH_RANGE) -> list[Bounda
     divergence is unstable everywhere and is the baseline)."""
     states = state_names(("bending",) if flexible else ())
 
-    def roots(v):
-        return np.linalg.eig(linearize_batch(v, flexible=flexible)[0])
+    def roots(v, vectors=True):
+        return _eig(linearize_batch(v, flexible=flexible)[0], vectors)
     return stability_changes(roots, states, search[0], "up", search=search)
 
 
-def case_roots(case: DesignCase, design_velocity: float, dt: float | None = None) -> Roots:
+def case_roots(case: DesignCase, design_velocity: float, dt: float | None = None,
+               law: tuple[np.ndarray, ...] | None = None) -> Roots:
     """Roots of ``case``'s loops with gains fixed at ``design_velocity`` ft/s, continuous or
-    the graph's sampled loop at ``dt`` s, as a function of velocity (for the functions above)."""
-    law = law_arrays(case, [design_velocity], design_velocity)
+    the graph's sampled loop at ``dt`` s, as a function of velocity (for the functions above).
+    ``law``: its (G_y, G_thetac, D_m) from fsw_sas.cases.law_arrays, if already computed.
+    The last ROOTS_KEPT evaluations are kept (the same grid is scanned for the sampled loop
+    and, through ``aircraft_roots``, for its aircraft modes)."""
+    if law is None:
+        law = law_arrays(case, [design_velocity], design_velocity)
 
-    def roots(v):
-        arrays = loop_arrays(case, v, law=law)
-        if dt is None:
-            return np.linalg.eig(arrays.closed_loop)
-        K_y, K_u = arrays.sampled_gains
-        return np.linalg.eig(sampled_closed_loop(arrays.A, arrays.B, arrays.C, arrays.D,
-                                                 K_y, K_u, Sampling(dt)))
+    seen: dict[tuple[bytes, bool], tuple[np.ndarray, np.ndarray | None]] = {}
+
+    def roots(v, vectors=True):
+        key = (np.asarray(v, dtype=float).tobytes(), vectors)
+        if key not in seen:
+            arrays = loop_arrays(case, v, law=law)
+            if dt is None:
+                matrices = arrays.closed_loop
+            else:
+                K_y, K_u = arrays.sampled_gains
+                matrices = sampled_closed_loop(arrays.A, arrays.B, arrays.C, arrays.D, K_y, K_u,
+                                               Sampling(dt))
+            if len(seen) >= ROOTS_KEPT:
+                seen.pop(next(iter(seen)))
+            seen[key] = _eig(matrices, vectors)
+        return seen[key]
     return roots
 
 
+def aircraft_roots(roots: Roots) -> Roots:
+    """``roots`` of a sampled loop with its feedthrough (Nyquist) roots, those above half the
+    Nyquist frequency (arg z > pi/2, as ``classify`` names them), moved to z = 0: the
+    boundaries ``stability_changes`` then finds are the aircraft modes' only."""
+    def without_nyquist(v, vectors=True):
+        lam, vec = roots(v, vectors)
+        return np.where(np.abs(np.angle(lam)) > 0.5 * np.pi, 0.0, lam), vec
+    return without_nyquist
+
+
 def case_boundaries(case: DesignCase, design_velocity: float, *, dt: float | None = None,
-                    search=SEARCH_RANGE) -> tuple[Boundary, Boundary]:
+                    search=SEARCH_RANGE, law: tuple[np.ndarray, ...] | None = None
+                    ) -> tuple[Boundary, Boundary]:
     """(upper, lower) first instabilities of ``case`` with gains fixed at ``design_velocity``
-    ft/s, continuous or the graph's sampled loop at ``dt`` s."""
-    roots = case_roots(case, design_velocity, dt)
+    ft/s, continuous or the graph's sampled loop at ``dt`` s (``law`` as in case_roots)."""
+    roots = case_roots(case, design_velocity, dt, law)
     return tuple(first_instability(roots, case.plant_states, design_velocity, d, dt=dt,
                                    search=search) for d in ("up", "down"))

@@ -40,8 +40,10 @@ delay margin is min over crossovers of (phase to -180 deg) / w_c, and 0 when |L_
 
 Frequency responses of stacked systems (..., N) are evaluated through the eigen-decomposition
 of each A (one stacked np.linalg.eig), falling back to dense solves where the eigenvector
-matrix is ill-conditioned; the peaks of |S - 1/2| are refined on local grids around the coarse
-maximum. Frequencies in rad/s, gains in dB, phases in degrees, times in s.
+matrix is ill-conditioned; the peaks of |S - 1/2| are refined on local grids around the two
+largest coarse local maxima, and the real-axis crossings of L_i located on 1/(1 + L_i), which
+stays bounded near a pole on the j-axis. Frequencies in rad/s, gains in dB, phases in
+degrees, times in s.
 """
 
 from __future__ import annotations
@@ -63,9 +65,11 @@ CONTINUOUS_DECADES = (-3.0, 4.0)
 #: Sampled grid: 0, then log-spaced from this (rad/s) to the Nyquist frequency pi/dt.
 SAMPLED_LOWEST = 1e-3
 DEFAULT_POINTS = 500
-#: Local grid points per refinement pass around the coarse peak, and passes.
+#: Local grid points per refinement pass around a coarse peak, and passes.
 REFINE_POINTS = 17
 REFINE_PASSES = 3
+#: Coarse local maxima of each sensitivity measure refined, largest first.
+PEAK_CANDIDATES = 2
 
 
 def disk_alpha_for(gain_db: float, phase_deg: float) -> float:
@@ -135,6 +139,55 @@ class Sampling:
         return d, max(self.delay - d * self.dt, 0.0)
 
 
+class ModalResponse:
+    """``left`` @ P of stacked systems, with the eigen-decompositions done once.
+
+    A (N, n, n), B (N, n, m), C (N, p, n), D (N, p, m), ``left`` (N, r, p) (None: identity).
+    Each mode k contributes the rank-one term (left C v_k)(w_k^T B) times its resolvent weight,
+    so the response at W frequencies is one batched product (N, W, n) @ (N, n, r m). Systems
+    whose eigenvector matrix is worse conditioned than MAX_MODAL_CONDITION are solved densely.
+    """
+
+    def __init__(self, A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
+                 left: np.ndarray | None = None) -> None:
+        A, B, C, D = (np.asarray(x, dtype=float) for x in (A, B, C, D))
+        N, n, m = B.shape
+        left = np.broadcast_to(np.eye(C.shape[1]), (N, C.shape[1], C.shape[1])) \
+            if left is None else np.asarray(left, dtype=float)
+        r = left.shape[1]
+        lam, V = np.linalg.eig(A)
+        Vinv = np.linalg.inv(V)
+        cond = np.linalg.norm(V, axis=(1, 2)) * np.linalg.norm(Vinv, axis=(1, 2))
+        self.poor = np.flatnonzero(~(cond <= MAX_MODAL_CONDITION))
+        self.A, self.B, self.lam = A, B, lam
+        self.LC, self.LD = left @ C, left @ D
+        terms = (self.LC @ V)[:, :, :, None] * (Vinv @ B)[:, None, :, :]     # (N, r, n, m)
+        self.terms = np.moveaxis(terms, 2, 1).reshape(N, n, r * m)
+        self.shape = (N, r, m)
+
+    def __call__(self, omega: np.ndarray, sampling: Sampling = Sampling()) -> np.ndarray:
+        """The response (N, W, r, m) at omega (W,) or (N, W) rad/s (see frequency_response);
+        a grid (W,) shared by all systems is evaluated once per chunk, not once per system."""
+        N, r, m = self.shape
+        omega = np.asarray(omega, dtype=float)
+        grid = omega[None] if omega.ndim == 1 else np.broadcast_to(omega, (N, omega.shape[-1]))
+        if sampling.dt is None and sampling.delay > 0.0 and np.isinf(grid).any():
+            raise ValueError("a delayed continuous loop has no response at w = inf")
+        W = grid.shape[1]
+        shared = grid.shape[0] == 1
+        out = np.empty((N, W, r, m), dtype=complex)
+        for start in range(0, N, 128):
+            sl = slice(start, min(start + 128, N))
+            weights, feed = _modal_weights(self.lam[sl], grid if shared else grid[sl],
+                                           sampling)
+            out[sl] = (weights @ self.terms[sl]).reshape(-1, W, r, m) \
+                + feed[:, :, None, None] * self.LD[sl][:, None]
+        for i in self.poor:
+            out[i] = _dense_response(self.A[i], self.B[i], self.LC[i], self.LD[i],
+                                     grid[0 if shared else i], sampling)
+        return out
+
+
 def frequency_response(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
                        omega: np.ndarray, sampling: Sampling = Sampling(),
                        left: np.ndarray | None = None) -> np.ndarray:
@@ -147,51 +200,34 @@ def frequency_response(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarra
     y_k = C x_k + D v_{k-d-1}, so P = C (zI - Ad)^-1 (B0 z^-d + B1 z^-d-1) + D z^-d-1 with
     z = exp(j w dt), B0 = int_0^(dt-eps) e^(A s) ds B, B1 = e^(A (dt-eps)) int_0^eps e^(A s) ds B.
     """
-    A, B, C, D = (np.asarray(x, dtype=float) for x in (A, B, C, D))
-    N = A.shape[0]
-    left = np.broadcast_to(np.eye(C.shape[1]), (N, C.shape[1], C.shape[1])) if left is None \
-        else np.asarray(left, dtype=float)
-    omega = np.broadcast_to(np.asarray(omega, dtype=float), (N, np.shape(omega)[-1]))
-    if sampling.dt is None and sampling.delay > 0.0 and np.isinf(omega).any():
-        raise ValueError("a delayed continuous loop has no response at w = inf")
-    lam, V = np.linalg.eig(A)
-    Vinv = np.linalg.inv(V)
-    cond = np.linalg.norm(V, axis=(1, 2)) * np.linalg.norm(Vinv, axis=(1, 2))
-    poor = ~(cond <= MAX_MODAL_CONDITION)
-    LC = left @ C
-    LCV = LC @ V
-    VinvB = Vinv @ B
-    LD = left @ D
-    out = np.empty((N, omega.shape[1], left.shape[1], B.shape[2]), dtype=complex)
-    for start in range(0, N, 128):
-        sl = slice(start, min(start + 128, N))
-        weights, feed = _modal_weights(lam[sl], omega[sl], sampling)
-        out[sl] = (LCV[sl][:, None] * weights[:, :, None, :]) @ VinvB[sl][:, None] \
-            + feed[:, :, None, None] * LD[sl][:, None]
-    for i in np.flatnonzero(poor):
-        out[i] = _dense_response(A[i], B[i], LC[i], LD[i], omega[i], sampling)
-    return out
+    return ModalResponse(A, B, C, D, left)(omega, sampling)
 
 
 def _modal_weights(lam: np.ndarray, omega: np.ndarray,
                    sampling: Sampling) -> tuple[np.ndarray, np.ndarray]:
-    """Per-mode resolvent weights (N, W, n) and the feedthrough factor (N, W)."""
+    """Per-mode resolvent weights (N, W, n) and the feedthrough factor (N or 1, W) of modes
+    lam (N, n) at omega (N or 1, W)."""
     if sampling.dt is None:
-        s = 1j * np.where(np.isinf(omega), 0.0, omega)
-        delay = np.exp(-s * sampling.delay)
+        infinite = np.isinf(omega)
+        s = 1j * np.where(infinite, 0.0, omega)
         with np.errstate(divide="ignore", invalid="ignore"):
-            weights = delay[..., None] / (s[..., None] - lam[:, None, :])
-        weights = np.where(np.isinf(omega)[..., None], 0.0, weights)
-        return weights, delay
+            weights = 1.0 / (s[..., None] - lam[:, None, :])
+        weights[np.broadcast_to(infinite, weights.shape[:2])] = 0.0
+        if sampling.delay == 0.0:
+            return weights, np.ones(omega.shape)
+        delay = np.exp(-s * sampling.delay)
+        return weights * delay[..., None], delay
     dt = sampling.dt
     d, eps = sampling.steps
     z = np.exp(1j * omega * dt)
     zl = lam[:, None, :]
-    b0 = _phi(zl, dt - eps)
-    b1 = np.exp(zl * (dt - eps)) * _phi(zl, eps) if eps > 0.0 else 0.0
-    zd = (z ** -d)[..., None]
-    weights = (b0 * zd + b1 * zd / z[..., None]) / (z[..., None] - np.exp(zl * dt))
-    return weights, z ** (-d - 1)
+    # (B0 z^-d + B1 z^-d-1) / (z - e^(lam dt)) per mode; B1 = 0 without a fractional delay.
+    num = _phi(zl, dt - eps)
+    if eps > 0.0:
+        num = num + np.exp(zl * (dt - eps)) * _phi(zl, eps) / z[..., None]
+    if d:
+        num = num * (z ** -d)[..., None]
+    return num / (z[..., None] - np.exp(zl * dt)), z ** (-d - 1)
 
 
 def _dense_response(A, B, LC, LD, omega, sampling: Sampling) -> np.ndarray:
@@ -258,6 +294,21 @@ def _inverse(M: np.ndarray) -> np.ndarray:
             out[..., 1, 1] = M[..., 0, 0] * inv_det
             return out
     return np.linalg.inv(M)
+
+
+def _product(M: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """M @ X of stacked (..., m, m), m in (1, 2), in closed form (faster than np.matmul on
+    stacks of tiny matrices)."""
+    m = M.shape[-1]
+    if m == 1:
+        return M * X
+    if m == 2:
+        out = np.empty(np.broadcast_shapes(M.shape, X.shape), dtype=np.result_type(M, X))
+        for i in range(2):
+            for k in range(2):
+                out[..., i, k] = M[..., i, 0] * X[..., 0, k] + M[..., i, 1] * X[..., 1, k]
+        return out
+    return M @ X
 
 
 @dataclass(frozen=True)
@@ -361,104 +412,140 @@ def _local_grids(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
 def _peaks(evaluate: Callable[[np.ndarray], np.ndarray], omega: np.ndarray,
            S: np.ndarray, upper: float) -> tuple[np.ndarray, np.ndarray]:
     """Peak values (N, k) and their frequencies of the k = m + 1 sensitivity measures,
-    refined on local grids around each coarse maximum (frequencies within [0, upper])."""
+    refined on local grids around the PEAK_CANDIDATES largest coarse local maxima of each
+    (two peaks of nearly equal height, one of them sharp, are common here: the bending
+    resonance and the Nyquist frequency), frequencies within [0, upper]."""
     values = _sensitivity_measures(S)
     N, _, k = values.shape
-    idx = np.argmax(values, axis=1)
-    best = np.take_along_axis(values, idx[:, None, :], axis=1)[:, 0]
+    C = PEAK_CANDIDATES
+    padded = np.pad(values, ((0, 0), (1, 1), (0, 0)), constant_values=-np.inf)
+    local_max = (values >= padded[:, :-2]) & (values >= padded[:, 2:])
+    idx = np.argsort(-np.where(local_max, values, -np.inf), axis=1, kind="stable")[:, :C]
+    best = np.take_along_axis(values, idx, axis=1)                         # (N, C, k)
     where = omega[idx]
     finite = omega[np.isfinite(omega)]
     pos = np.searchsorted(finite, np.minimum(where, finite[-1]))
     lo = finite[np.clip(pos - 1, 0, None)]
     hi = finite[np.clip(pos + 1, None, len(finite) - 1)]
     for _ in range(REFINE_PASSES):
-        local = np.clip(_local_grids(lo, hi), 0.0, upper)                 # (N, k, P)
+        local = np.clip(_local_grids(lo, hi), 0.0, upper)                 # (N, C, k, P)
         vals = _sensitivity_measures(evaluate(local.reshape(N, -1)))
-        vals = np.diagonal(vals.reshape(N, k, REFINE_POINTS, k), axis1=1, axis2=3)
-        j = np.argmax(vals, axis=1)                                        # (N, k)
-        cand = np.take_along_axis(vals, j[:, None, :], axis=1)[:, 0]
-        w_cand = np.take_along_axis(np.swapaxes(local, 1, 2), j[:, None, :], axis=1)[:, 0]
+        vals = np.diagonal(vals.reshape(N, C, k, REFINE_POINTS, k), axis1=2, axis2=4)
+        j = np.argmax(vals, axis=2)                                        # (N, C, k)
+        cand = np.take_along_axis(vals, j[:, :, None], axis=2)[:, :, 0]
+        w_cand = np.take_along_axis(np.swapaxes(local, 2, 3), j[:, :, None], axis=2)[:, :, 0]
         better = cand > best
         best = np.where(better, cand, best)
         where = np.where(better, w_cand, where)
         step = (hi - lo) / (REFINE_POINTS - 1)
         centre = np.where(np.isfinite(where), where, 0.5 * (lo + hi))
         lo, hi = np.maximum(centre - step, 0.0), np.minimum(centre + step, upper)
-    return best, where
+    top = np.argmax(best, axis=1)[:, None]
+    return (np.take_along_axis(best, top, axis=1)[:, 0],
+            np.take_along_axis(where, top, axis=1)[:, 0])
 
 
 #: The four classical measures, in the order of ``_classical``'s results.
 CLASSICAL_KINDS = ("gain_up", "gain_down", "phase", "delay")
 
 
+def _group_best(group: np.ndarray, key: np.ndarray, size: int, largest: bool = False
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """For entries with group numbers ``group`` (0..size-1), the position of the smallest
+    (``largest``: the largest) finite ``key`` in each group, -1 for a group without one; and
+    whether each group has one."""
+    pos = np.flatnonzero(np.isfinite(key))
+    order = pos[np.lexsort((-key[pos] if largest else key[pos], group[pos]))]
+    groups, first = np.unique(group[order], return_index=True)
+    best = np.full(size, -1)
+    best[groups] = order[first]
+    return best, best >= 0
+
+
+def _take(x: np.ndarray, best: np.ndarray, has: np.ndarray, fill: float) -> np.ndarray:
+    """x at positions ``best`` where ``has``, else ``fill`` (x may be empty)."""
+    out = np.full(best.shape, fill)
+    out[has] = x[best[has]]
+    return out
+
+
 def _classical(L: np.ndarray, omega: np.ndarray, real_ends: bool, continuous: bool
-               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Critical values of loop-at-a-time loops L (N, W, m) on grids omega (N, W, m).
 
     Returns (values (N, m, 4), interval index (N, m, 4) of the crossing that sets each value,
-    -1 for an end point or none; crossover frequency (N, m) of the phase margin; and the
-    crossing frequency (N, m, 4)). Values: the nearest critical gains above and below 1
-    (as factors; inf / 0 if none), the phase margin (deg; inf if none) and the delay margin
-    (s; continuous only). With ``real_ends`` the first and last points are real in exact
-    arithmetic (w = 0, and w = inf or Nyquist) and count as real-axis points themselves.
+    -1 for an end point or none; and the frequency of that crossing (N, m, 4), NaN if none).
+    Values: the nearest critical gains above and below 1 (as factors; inf / 0 if none), the
+    phase margin (deg; inf if none) and the delay margin (s; continuous only, else NaN). With
+    ``real_ends`` the first and last points are real in exact arithmetic (w = 0, and w = inf
+    or Nyquist) and count as real-axis points themselves. Only the grid intervals where a
+    crossing happens are interpolated.
     """
     N, W, m = L.shape
     if real_ends:
         L = L.copy()
         L[:, 0] = L[:, 0].real
         L[:, -1] = L[:, -1].real
-    interval = np.broadcast_to(np.arange(W - 1)[None, :, None], (N, W - 1, m))
-
-    def crossing(x):
-        change = (x[:, 1:] > 0.0) != (x[:, :-1] > 0.0)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = np.where(change, x[:, :-1] / (x[:, :-1] - x[:, 1:]), 0.0)
-        return change, t
-
     finite_w = np.where(np.isfinite(omega), omega, np.nan)
-    change, t = crossing(L.imag)
-    re = L.real[:, :-1] + t * (L.real[:, 1:] - L.real[:, :-1])
-    w_re = finite_w[:, :-1] + t * (finite_w[:, 1:] - finite_w[:, :-1])
-    real_pts = np.where(change, re, np.nan)
-    where_pts = interval
-    w_pts = w_re
-    if real_ends:
-        real_pts = np.concatenate([real_pts, L.real[:, [0, -1]]], axis=1)
-        where_pts = np.concatenate([interval, np.full((N, 2, m), -1)], axis=1)
-        w_pts = np.concatenate([w_re, omega[:, [0, -1]]], axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        k = np.where(real_pts < 0.0, -1.0 / real_pts, np.nan)
-    up_all = np.where(k > 1.0, k, np.inf)
-    down_all = np.where(k < 1.0, k, 0.0)
-    i_up, i_down = np.argmin(up_all, axis=1), np.argmax(down_all, axis=1)
 
-    change, t = crossing(np.abs(L) - 1.0)
-    Lc = L[:, :-1] + t * (L[:, 1:] - L[:, :-1])
-    wc = finite_w[:, :-1] + t * (finite_w[:, 1:] - finite_w[:, :-1])
+    def crossings(x):
+        """(n, interval, j, t) of the sign changes of x (N, W, m) along the grid."""
+        n, i, j = np.nonzero((x[:, 1:] > 0.0) != (x[:, :-1] > 0.0))
+        a, b = x[n, i, j], x[n, i + 1, j]
+        return n, i, j, a / (a - b)
+
+    def between(x, n, i, j, t):
+        return x[n, i, j] + t * (x[n, i + 1, j] - x[n, i, j])
+
+    # Real-axis crossings are located on s = 1 / (1 + L), real exactly where L is: bounded
+    # where L passes near a pole on the j-axis (s -> 0 there, where interpolating L would
+    # invent a crossing between two huge values of opposite sign).
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sens = 1.0 / (1.0 + L)
+    n, i, j, t = crossings(sens.imag)
+    s_re, w_re, where = between(sens.real, n, i, j, t), between(finite_w, n, i, j, t), i
+    if real_ends:
+        nn, jj = (x.ravel() for x in np.meshgrid(np.arange(N), np.arange(m), indexing="ij"))
+        for end in (0, W - 1):
+            n, j = np.concatenate([n, nn]), np.concatenate([j, jj])
+            s_re = np.concatenate([s_re, sens.real[nn, end, jj]])
+            w_re = np.concatenate([w_re, omega[nn, end, jj]])
+            where = np.concatenate([where, np.full(len(nn), -1)])
+    # 1 + k L = 0 at L = 1/s - 1: k = s / (s - 1), a critical gain where it is positive.
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = s_re / (s_re - 1.0)
+    group = n * m + j
+    values = np.empty((N * m, 4))
+    index = np.full((N * m, 4), -1)
+    freq = np.full((N * m, 4), np.nan)
+    for col, key, largest, none in ((0, np.where(k > 1.0, k, np.inf), False, np.inf),
+                                    (1, np.where((k > 0.0) & (k < 1.0), k, -np.inf), True,
+                                     0.0)):
+        best, has = _group_best(group, key, N * m, largest)
+        values[:, col] = _take(k, best, has, none)
+        index[has, col] = where[best[has]]
+        freq[has, col] = w_re[best[has]]
+
+    with np.errstate(invalid="ignore"):
+        n, i, j, t = crossings(np.abs(L) - 1.0)
+    Lc, wc = between(L, n, i, j, t), between(finite_w, n, i, j, t)
     phase = np.angle(Lc)
-    pm_all = np.where(change, 180.0 - np.degrees(np.abs(phase)), np.inf)
-    i_pm = np.argmin(pm_all, axis=1)
+    group = n * m + j
+    pm = 180.0 - np.degrees(np.abs(phase))
+    best, has = _group_best(group, pm, N * m)
+    values[:, 2] = _take(pm, best, has, np.inf)
+    index[has, 2] = i[best[has]]
+    freq[has, 2] = wc[best[has]]
     if continuous:
         with np.errstate(divide="ignore", invalid="ignore"):
-            lag = np.mod(phase + np.pi, 2.0 * np.pi) / wc
-        delay_all = np.where(change & (wc > 0.0), lag, np.inf)
+            lag = np.where(wc > 0.0, np.mod(phase + np.pi, 2.0 * np.pi) / wc, np.nan)
+        best, has = _group_best(group, lag, N * m)
+        values[:, 3] = _take(lag, best, has, np.inf)
+        index[has, 3] = i[best[has]]
+        freq[has, 3] = wc[best[has]]
     else:
-        delay_all = np.full(pm_all.shape, np.nan)
-    i_delay = np.argmin(np.where(np.isnan(delay_all), np.inf, delay_all), axis=1)
-
-    def pick(a, i):
-        return np.take_along_axis(a, i[:, None], axis=1)[:, 0]
-
-    values = np.stack([pick(up_all, i_up), pick(down_all, i_down), pick(pm_all, i_pm),
-                       pick(delay_all, i_delay)], axis=-1)
-    index = np.stack([pick(where_pts, i_up), pick(where_pts, i_down),
-                      np.where(np.isfinite(pick(pm_all, i_pm)), i_pm, -1),
-                      np.where(np.isfinite(pick(delay_all, i_delay)), i_delay, -1)], axis=-1)
-    index[..., 0] = np.where(np.isfinite(values[..., 0]), index[..., 0], -1)
-    index[..., 1] = np.where(values[..., 1] > 0.0, index[..., 1], -1)
-    freq = np.stack([pick(w_pts, i_up), pick(w_pts, i_down), pick(wc, i_pm),
-                     pick(wc, i_delay)], axis=-1)
-    return values, index, freq
+        values[:, 3] = np.nan
+    return (values.reshape(N, m, 4), index.reshape(N, m, 4), freq.reshape(N, m, 4))
 
 
 def classical_margins(evaluate_loops: Callable[[np.ndarray], np.ndarray], omega: np.ndarray,
@@ -519,9 +606,7 @@ def loop_margins(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
     N, _, m = B.shape
     G_y = np.broadcast_to(np.asarray(G_y, dtype=float), (N, m, C.shape[1]))
     dt = sampling.dt
-    if omega is None:
-        omega = frequency_grid(dt)
-    omega = np.broadcast_to(np.asarray(omega, dtype=float), (N, len(omega)))
+    omega = frequency_grid(dt) if omega is None else np.asarray(omega, dtype=float)
     eye = np.eye(m)
     if dt is None:
         loop = eye - G_y @ D
@@ -529,8 +614,10 @@ def loop_margins(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
         poles = np.linalg.eigvals(A + B @ K_x)
         stable = np.all(poles.real < 0.0, axis=1)
 
+        response = ModalResponse(A, B, C, D, left=-G_y)
+
         def evaluate(w):
-            return _inverse(eye + frequency_response(A, B, C, D, w, sampling, left=-G_y))
+            return _inverse(eye + response(w, sampling))
         upper = np.inf
     else:
         D_m = np.broadcast_to(np.asarray(feedthrough, dtype=float), (N, C.shape[1], m))
@@ -538,17 +625,19 @@ def loop_margins(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
         K_u = -K_y @ D_m
         stable = sampled_spectral_radius(A, B, C, D, K_y, K_u, sampling) < 1.0
 
+        response = ModalResponse(A, B, C, D, left=K_y)
+
         def evaluate(w):
-            P = frequency_response(A, B, C, D, w, sampling, left=K_y)
-            zinv = np.exp(-1j * w * dt)[..., None, None]
-            return _inverse(eye - _inverse(eye - K_u[:, None] * zinv) @ P)
+            # S = (I - X^-1 K_y P)^-1 = (X - K_y P)^-1 X with X = I - K_u z^-1.
+            X = eye - K_u[:, None] * np.exp(-1j * w * dt)[..., None, None]
+            return _product(_inverse(X - response(w, sampling)), X)
         upper = math.pi / dt
     S = evaluate(omega)
-    peaks, where = _peaks(evaluate, omega[0], S, upper)
+    peaks, where = _peaks(evaluate, omega, S, upper)
     with np.errstate(divide="ignore"):
         alpha = np.where(stable[:, None], 1.0 / peaks, 0.0)
     gm_up, gm_down, pm, wc, delay = classical_margins(
-        lambda w: _loops(evaluate(w)), omega[0], _loops(S), dt is None)
+        lambda w: _loops(evaluate(w)), omega, _loops(S), dt is None)
     zero = ~stable[:, None]
     return Margins(
         surfaces=tuple(surfaces), stable=stable,
