@@ -1,18 +1,25 @@
-"""The gain-scheduler node ``fsw_gain_scheduler``: schedule -> SAS parameters on request.
+"""The gain-scheduler node ``fsw_gain_scheduler``: schedule -> SAS parameters.
 
 At start-up it synthesizes a schedule over ``grid_ft_s`` (rigid design through the four
 measurements, or with ``flexible_design`` the integrated flexible design through six), or loads
-``schedule_file``; ``save_file`` writes the schedule it holds. ``/fsw_gain_scheduler/reload``
-(std_srvs/Trigger) interpolates the gains at ``velocity_ft_s`` (ft/s) or, with ``follow``, at
-the plant's ``velocity_ft_s`` parameter, and pushes them into ``sas_node`` with
-SetParametersAtomically (validated there). The reply names the gain set, velocity and design;
-success is false with the reason when the velocity is off the schedule, the synthesis failed,
-or the SAS rejected the gains.
+``schedule_file``; ``save_file`` writes the schedule it holds. It pushes the schedule's gains,
+interpolated at a velocity, into ``sas_node`` with SetParametersAtomically (validated there):
+
+- **Following** (``follow``): it subscribes to ``/fsw/airspeed`` and pushes by itself at the
+  first airspeed it hears and whenever the airspeed has moved more than
+  ``follow_threshold_ft_s`` from the velocity of the last push. A push to a SAS in another
+  process is asynchronous (the node keeps taking samples; one push is in flight at a time, and
+  when it is answered the latest airspeed is checked again), so the scheduler never holds the
+  loop. Each law the SAS flies is on ``/fsw/gain_changes``, stamped with its first sample.
+- **On request**: ``/fsw_gain_scheduler/reload`` (std_srvs/Trigger) pushes the gains at
+  ``velocity_ft_s`` (ft/s) or, with ``follow``, at the last airspeed heard. The reply names the
+  gain set, velocity and design; success is false with the reason when the velocity is off the
+  schedule, no airspeed was heard yet, the synthesis failed, or the SAS rejected the gains.
 
 Blocking on another node's service from inside a service callback deadlocks when both nodes
 share this process's executor, so for nodes given in ``local_nodes`` (same process) the same
-atomic parameter call is made on the node object; other nodes are reached through their
-rcl_interfaces services from a private helper node spun on its own executor.
+atomic parameter call is made on the node object; for a reload, other nodes are reached through
+their rcl_interfaces services from a private helper node spun on its own executor.
 
 The pushed parameters include the SAS's ``velocity_ft_s`` (the velocity of the gains, used
 there for the frozen-loop check of a blend). ``rho``, ``gamma``, ``beta`` and ``tau_n`` may be
@@ -29,15 +36,21 @@ from __future__ import annotations
 from functools import lru_cache
 
 import numpy as np
-from rcl_interfaces.srv import GetParameters, SetParametersAtomically
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import TwistStamped
+from rcl_interfaces.srv import SetParametersAtomically
 from rclpy.context import Context
 from rclpy.node import Node
-from rclpy.parameter import Parameter, parameter_value_to_python
+from rclpy.parameter import Parameter
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
 from fsw_plant.contract import params, topics
+from fsw_plant.contract.diagnostics import diagnostic_array
 from fsw_plant.contract.param_spec import ParamSpec
 from fsw_plant.contract.runtime import StopFlag, make_executor, node_main
+from fsw_plant.contract.units import airspeed_from_si
+from fsw_plant.contract.wire import VectorReader, WireError
 from fsw_plant.model import VELOCITY_RANGE
 from fsw_plant.parameters import load_parameters
 from fsw_sas.designs import scheduled_law
@@ -47,6 +60,10 @@ from fsw_sas.synthesis import SynthesisError
 NODE_NAME = "fsw_gain_scheduler"
 SERVICE_TIMEOUT_S = 5.0
 WEIGHTS = ("rho", "gamma", "beta", "tau_n", "z_t_dot_weight", "z_t_weight")
+#: The airspeed subscription: only the latest sample matters, and the scheduler never holds
+#: the plant's per-step publisher (best effort is compatible with its reliable writer).
+AIRSPEED_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
+                          reliability=ReliabilityPolicy.BEST_EFFORT)
 
 
 @lru_cache(maxsize=1)
@@ -56,9 +73,12 @@ def specs() -> tuple[ParamSpec, ...]:
     return (
         ParamSpec("velocity_ft_s", 1000.0, "schedule velocity (within the model's envelope)",
                   "ft/s", *VELOCITY_RANGE),
-        ParamSpec("follow", False, "use the plant's velocity_ft_s parameter instead of "
-                  "velocity_ft_s"),
-        ParamSpec("grid_ft_s", [600.0 + 100.0 * i for i in range(15)], "velocity grid of the "
+        ParamSpec("follow", False, "follow /fsw/airspeed: push by itself whenever the airspeed "
+                  "has moved more than follow_threshold_ft_s since the last push; a reload "
+                  "uses the last airspeed heard", read_only=True),
+        ParamSpec("follow_threshold_ft_s", 10.0, "airspeed change since the last push that "
+                  "makes a following scheduler push again", "ft/s", 0.0, 1000.0),
+        ParamSpec("grid_ft_s", [600.0 + 100.0 * i for i in range(19)], "velocity grid of the "
                   "synthesized schedule", "ft/s", 1.0, 1e5, read_only=True),
         ParamSpec("flexible_design", False, "design on the flexible model, flown through six "
                   "outputs", read_only=True),
@@ -77,7 +97,6 @@ def specs() -> tuple[ParamSpec, ...]:
         ParamSpec("save_file", "", "write the schedule held to this JSON file at start-up",
                   read_only=True),
         ParamSpec("sas_node", "fsw_sas", "SAS node name"),
-        ParamSpec("plant_node", "fsw_plant", "plant node name"),
     )
 
 
@@ -111,6 +130,20 @@ class GainSchedulerNode(Node):
         self._helper_executor = make_executor("single", self.context)
         self._helper_executor.add_node(self._helper)
         self.create_service(Trigger, f"/{name}/{topics.RELOAD_SERVICE}", self._on_reload)
+        self.heard_ft_s: float | None = None
+        self.pushed_ft_s: float | None = None
+        self.pushes = self.failed_pushes = 0
+        self.last_failure = ""
+        self._in_flight = False
+        self._threshold = float(self.get_parameter("follow_threshold_ft_s").value)
+        self._clients: dict[str, object] = {}
+        self._airspeed_reader = VectorReader(6)
+        self._pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS,
+                                               topics.DIAGNOSTICS_DEPTH)
+        self.create_timer(1.0, self._publish_diagnostics)
+        if self.get_parameter("follow").value:
+            self.create_subscription(TwistStamped, topics.AIRSPEED, self._on_airspeed,
+                                     AIRSPEED_QOS, raw=True)
 
     def _make_schedule(self) -> GainSchedule:
         p = self.get_parameter
@@ -137,6 +170,7 @@ class GainSchedulerNode(Node):
     def _changed(self, parameters: list[Parameter]) -> None:
         if any(p.name in WEIGHTS for p in parameters):
             self._stale = True
+        self._threshold = float(self.get_parameter("follow_threshold_ft_s").value)
 
     def _current_schedule(self) -> GainSchedule:
         """The schedule, synthesized again first if the weights changed (errors raised)."""
@@ -163,15 +197,18 @@ class GainSchedulerNode(Node):
     def _velocity(self) -> float:
         if not self.get_parameter("follow").value:
             return float(self.get_parameter("velocity_ft_s").value)
-        plant = self.get_parameter("plant_node").value
-        if plant in self._local:
-            return float(self._local[plant].get_parameter("velocity_ft_s").value)
-        reply = self._call(GetParameters, plant, "get_parameters",
-                           GetParameters.Request(names=["velocity_ft_s"]))
-        return float(parameter_value_to_python(reply.values[0]))
+        if self.heard_ft_s is None:
+            raise ValueError(f"follow: no {topics.AIRSPEED} sample heard yet")
+        return self.heard_ft_s
 
-    def _push(self, values: dict[str, object]) -> tuple[bool, str]:
-        parameters = params.overrides(values)
+    def _gains(self, velocity: float) -> tuple[list[Parameter], str]:
+        """The SAS parameters of the schedule's law at ``velocity`` ft/s, and its description
+        (errors raised)."""
+        law = scheduled_law(self._current_schedule(), velocity, self.source)
+        return params.overrides({**law.parameters(), "velocity_ft_s": float(velocity)}), \
+            law.description
+
+    def _push(self, parameters: list[Parameter]) -> tuple[bool, str]:
         sas = self.get_parameter("sas_node").value
         if sas in self._local:
             result = self._local[sas].set_parameters_atomically(parameters)
@@ -182,18 +219,86 @@ class GainSchedulerNode(Node):
             result = reply.result
         return result.successful, result.reason
 
+    # -- following -------------------------------------------------------------------------
+    def _on_airspeed(self, data: bytes) -> None:
+        try:
+            sample = self._airspeed_reader.decode(data)
+        except WireError as exc:
+            self.get_logger().warning(f"rejected {topics.AIRSPEED} malformed: {exc}",
+                                      throttle_duration_sec=1.0)
+            return
+        self.heard_ft_s = airspeed_from_si(sample.values[0])
+        self._follow()
+
+    def _follow(self) -> None:
+        """Push the gains at the last airspeed heard if it moved past the threshold."""
+        heard = self.heard_ft_s
+        if self._in_flight or heard is None or (
+                self.pushed_ft_s is not None and abs(heard - self.pushed_ft_s) <= self._threshold):
+            return
+        self.pushed_ft_s = heard
+        try:
+            parameters, description = self._gains(heard)
+        except (ValueError, SynthesisError, np.linalg.LinAlgError) as err:
+            return self._pushed(heard, False, str(err))
+        sas = self.get_parameter("sas_node").value
+        if sas in self._local:
+            result = self._local[sas].set_parameters_atomically(parameters)
+            return self._pushed(heard, result.successful, result.reason or description)
+        client = self._clients.get(sas)
+        if client is None:
+            client = self._clients[sas] = self.create_client(
+                SetParametersAtomically, f"/{sas}/set_parameters_atomically")
+        if not client.service_is_ready():
+            self.pushed_ft_s = None          # try again at the next airspeed sample
+            return None
+        self._in_flight = True
+        future = client.call_async(SetParametersAtomically.Request(
+            parameters=[p.to_parameter_msg() for p in parameters]))
+        future.add_done_callback(lambda f: self._answered(f, heard, description))
+        return None
+
+    def _answered(self, future, velocity: float, description: str) -> None:
+        self._in_flight = False
+        result = future.result()
+        if result is None:
+            self._pushed(velocity, False, "no answer from the SAS")
+        else:
+            self._pushed(velocity, result.result.successful,
+                         result.result.reason or description)
+        self._follow()
+
+    def _pushed(self, velocity: float, ok: bool, text: str) -> None:
+        if ok:
+            self.pushes += 1
+            if self.pushes == 1:
+                self.get_logger().info(f"following {topics.AIRSPEED}: pushed {text}")
+            return
+        self.failed_pushes += 1
+        self.last_failure = f"at {velocity:g} ft/s: {text}"
+        self.get_logger().error(f"push failed {self.last_failure}", throttle_duration_sec=1.0)
+
+    def _publish_diagnostics(self) -> None:
+        level = "error" if self.failed_pushes else "ok"
+        message = (f"last push failed {self.last_failure}" if self.failed_pushes
+                   else f"schedule: {self.source}")
+        self._pub_diag.publish(diagnostic_array(self, level, message, {
+            "follow": self.get_parameter("follow").value, "pushes": self.pushes,
+            "failed_pushes": self.failed_pushes, "heard_ft_s": self.heard_ft_s,
+            "pushed_ft_s": self.pushed_ft_s}))
+
+    # -- on request ------------------------------------------------------------------------
     def _on_reload(self, _request: Trigger.Request, response: Trigger.Response):
         try:
-            schedule = self._current_schedule()
             velocity = self._velocity()
-            law = scheduled_law(schedule, velocity, self.source)
-            ok, reason = self._push({**law.parameters(), "velocity_ft_s": float(velocity)})
+            parameters, description = self._gains(velocity)
+            ok, reason = self._push(parameters)
         except (ValueError, SynthesisError, TimeoutError, np.linalg.LinAlgError) as err:
             response.success, response.message = False, str(err)
         else:
             response.success = ok
-            response.message = (law.description if ok
-                                else f"SAS rejected {law.description}: {reason}")
+            response.message = (description if ok
+                                else f"SAS rejected {description}: {reason}")
         if response.success:
             self.get_logger().info(f"reload: {response.message}")
         else:

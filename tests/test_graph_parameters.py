@@ -1,7 +1,9 @@
 """Plant parameters: run-time velocity change re-discretizes and keeps the state; bad values
-are rejected with a reason; the scheduler's follow mode reads the plant's airspeed."""
+are rejected with a reason; the following scheduler pushes as the airspeed moves."""
 
 from __future__ import annotations
+
+import time
 
 import numpy as np
 import pytest
@@ -34,19 +36,53 @@ def test_velocity_change_rediscretizes_and_keeps_state(ros_context):
         plant.destroy_node()
 
 
-def test_scheduler_follows_the_plant(ros_context):
-    plant = PlantNode(ros_context, parameter_overrides=[Parameter("velocity_ft_s", value=1250.0)])
+def test_the_scheduler_follows_the_airspeed_past_its_threshold(ros_context):
+    """Airspeed samples over DDS: the first is pushed at once, a change within the threshold
+    is not, one past it is; a reload pushes the last airspeed heard."""
+    from geometry_msgs.msg import TwistStamped
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from std_srvs.srv import Trigger
+
+    from fsw_plant.contract import topics
+    from fsw_plant.contract.units import airspeed_to_si
+
     sas = SasNode(ros_context)
     scheduler = GainSchedulerNode(
-        ros_context, local_nodes={"fsw_sas": sas, "fsw_plant": plant},
-        parameter_overrides=[Parameter("follow", value=True)])
+        ros_context, local_nodes={"fsw_sas": sas},
+        parameter_overrides=[Parameter("follow", value=True),
+                             Parameter("follow_threshold_ft_s", value=10.0)])
+    source = Node("airspeed_source", context=ros_context)
+    pub = source.create_publisher(TwistStamped, topics.AIRSPEED, topics.DATA_QOS)
+    executor = SingleThreadedExecutor(context=ros_context)
+    for node in (sas, scheduler, source):
+        executor.add_node(node)
+
+    def fly(v_ft_s: float, pushes: int) -> None:
+        msg = TwistStamped()
+        msg.twist.linear.x = airspeed_to_si(v_ft_s)
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline and scheduler.heard_ft_s != pytest.approx(v_ft_s):
+            pub.publish(msg)
+            executor.spin_once(timeout_sec=0.05)
+        assert scheduler.heard_ft_s == pytest.approx(v_ft_s, rel=1e-12)
+        assert scheduler.pushes == pushes
+
     try:
-        from std_srvs.srv import Trigger
         reply = scheduler._on_reload(Trigger.Request(), Trigger.Response())
-        assert reply.success and "1250 ft/s" in reply.message, reply.message
+        assert not reply.success and "no /fsw/airspeed sample heard yet" in reply.message
+        fly(1250.0, 1)
         assert "1250 ft/s" in sas.get_parameter("gains.description").value
+        fly(1259.0, 1)
+        fly(1261.0, 2)
+        assert "1261 ft/s" in sas.get_parameter("gains.description").value
+        assert sas.get_parameter("velocity_ft_s").value == pytest.approx(1261.0)
+        fly(1265.0, 2)
+        reply = scheduler._on_reload(Trigger.Request(), Trigger.Response())
+        assert reply.success and "1265 ft/s" in reply.message, reply.message
     finally:
-        for node in (scheduler, sas, plant):
+        executor.shutdown(timeout_sec=1.0)
+        for node in (source, scheduler, sas):
             node.destroy_node()
 
 
