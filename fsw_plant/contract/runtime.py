@@ -6,12 +6,15 @@ destroys the nodes (rclpy#1644). rclpy's own signal handlers are not installed
 (``SignalHandlerOptions.NO``): they have been seen to leave an EventsExecutor spinning on
 SIGTERM. ``node_main`` is the entry point of each executable: ``--help`` prints the node's
 parameters (from its spec table) instead of starting it; a node that cannot start from its
-parameters or files prints one line and exits with code 2.
+command line (an unknown option or parameter name, ROS arguments rcl cannot parse), its
+parameters or its files prints one line, ``EXECUTABLE: error: cannot start: REASON``, and
+exits with code 2.
 """
 
 from __future__ import annotations
 
 import os
+import re
 import signal
 import sys
 import threading
@@ -25,6 +28,8 @@ from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.executors import Executor, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.logging import LoggingSeverity, get_logger_level, set_logger_level
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
@@ -43,6 +48,12 @@ SIGNAL_ACK_TIMEOUT_S = 0.3
 DRAIN_LIMIT_S = 1.0
 #: The environment variable through which Fast DDS (2.x, as in Jazzy) reads XML profiles.
 DDS_PROFILE_VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"
+#: Parameters rclpy declares on every node itself (besides a node's spec table).
+RCLPY_PARAMETERS = ("use_sim_time", "start_type_description_service")
+
+
+class StartError(ValueError):
+    """A process cannot start from its command line: the reason, in one line."""
 
 
 def dds_profile() -> str:
@@ -60,11 +71,32 @@ def apply_dds_profile() -> str:
 def init_context(args: list[str] | None = None,
                  signal_handler_options: SignalHandlerOptions = SignalHandlerOptions.NO
                  ) -> Context:
-    """A new initialized rclpy Context with the graph's DDS profile."""
+    """A new initialized rclpy Context with the graph's DDS profile.
+
+    ROS arguments that rcl cannot parse (``-p NAME`` without ``:=VALUE``, a missing
+    ``--params-file``, an unknown flag after ``--ros-args``) raise ``StartError`` with rcl's
+    reason; rcl's own ERROR line about them is muted, so that the caller's line is the only one.
+    """
     apply_dds_profile()
     context = Context()
-    rclpy.init(args=args, context=context, signal_handler_options=signal_handler_options)
+    before = get_logger_level("rcl")
+    set_logger_level("rcl", LoggingSeverity.FATAL)
+    try:
+        rclpy.init(args=args, context=context, signal_handler_options=signal_handler_options)
+    except _rclpy.RCLError as err:
+        raise StartError(rcl_reason(err)) from None
+    except _rclpy.UnknownROSArgsError as err:
+        raise StartError(f"unknown ROS arguments {err}") from None
+    finally:
+        if get_logger_level("rcl") == LoggingSeverity.FATAL:  # not set by --log-level
+            set_logger_level("rcl", before)
     return context
+
+
+def rcl_reason(err: Exception) -> str:
+    """rcl's error text without its prefix and source locations (``, at FILE:LINE``)."""
+    text = str(err).removeprefix("failed to initialize rcl: ")
+    return re.sub(r", at [^,]*:\d+", "", text).strip()
 
 
 def make_executor(kind: str, context: Context) -> Executor:
@@ -126,7 +158,7 @@ def spin_until(executor: Executor, stop: StopFlag, timeout: float | None = None,
 
 def run(factories: Sequence[Callable[[Context, StopFlag], Node]], executor_kind: str = "events",
         args: list[str] | None = None, drain: float = 0.0,
-        progress: Callable[[], int] | None = None) -> int:
+        progress: Callable[[], int] | None = None, prog: str = "") -> int:
     """Create the nodes with ``factories`` in a fresh context and spin them until a signal.
 
     ``drain`` (s wall): keep spinning this long after the stop, so that messages already sent
@@ -135,11 +167,17 @@ def run(factories: Sequence[Callable[[Context, StopFlag], Node]], executor_kind:
     not grown for ``drain`` s (at most ``DRAIN_LIMIT_S``): a reader that fell behind takes
     what its history still holds. Publishers then wait for their readers' acknowledgements
     (``wait_for_readers``) before the nodes are destroyed. Returns the process
-    exit code (0 on SIGINT/SIGTERM or when a node sets the stop flag; 2 when a node cannot be
-    created from its parameters or files: one line on stderr says why, e.g. the file and field
-    of a bad data file).
+    exit code (0 on SIGINT/SIGTERM or when a node sets the stop flag; 2 when rcl refuses the
+    ROS arguments or a node cannot be created from its parameters or files: one line on stderr,
+    ``PROG: error: cannot start: REASON``, says why, e.g. the file and field of a bad data
+    file; ``prog`` defaults to the name of ``sys.argv[0]``).
     """
-    context = init_context(args)
+    label = prog or os.path.basename(sys.argv[0])
+    try:
+        context = init_context(args)
+    except StartError as err:
+        print(f"{label}: error: cannot start: {err}", file=sys.stderr)
+        return 2
     stop = StopFlag()
     previous = {s: signal.signal(s, lambda *_: stop.set(by_signal=True)) for s in (signal.SIGINT,
                                                                    signal.SIGTERM)}
@@ -149,8 +187,9 @@ def run(factories: Sequence[Callable[[Context, StopFlag], Node]], executor_kind:
             for make in factories:
                 nodes.append(make(context, stop))
         except (ValueError, ParameterException) as err:
-            print(f"cannot start: {err}", file=sys.stderr)
+            print(f"{label}: error: cannot start: {err}", file=sys.stderr)
             return 2
+
         executor = make_executor(executor_kind, context)
         for node in nodes:
             executor.add_node(node)
@@ -201,7 +240,9 @@ def wait_for_readers(nodes: Sequence[Node], timeout: float = ACK_TIMEOUT_S) -> b
 def node_main(factory: Callable[[Context, StopFlag], Node], node_name: str, executable: str,
               specs: Sequence[ParamSpec], args: list[str] | None = None) -> int:
     """Entry point of one node executable: ``--help`` / ``-h`` (before ``--ros-args``) prints
-    the parameters and exits 0; otherwise ``run`` the node."""
+    the parameters and exits 0; an option before ``--ros-args`` or a ``-p`` for a parameter the
+    node does not have is refused (one line, exit code 2; rclpy would ignore the parameter);
+    otherwise ``run`` the node."""
     argv = sys.argv[1:] if args is None else list(args)
     own = argv[:argv.index("--ros-args")] if "--ros-args" in argv else argv
     if "--help" in own or "-h" in own:
@@ -212,4 +253,28 @@ def node_main(factory: Callable[[Context, StopFlag], Node], node_name: str, exec
         print(f"{executable}: error: unknown option {unknown[0]} (parameters go after "
               "--ros-args -p NAME:=VALUE; see --help)", file=sys.stderr)
         return 2
-    return run([factory], args=[sys.argv[0], *argv])
+    known = {spec.name for spec in specs} | set(RCLPY_PARAMETERS)
+    strange = [name for name in parameter_names(argv, node_name) if name not in known]
+    if strange:
+        print(f"{executable}: error: cannot start: unknown parameter {strange[0]!r} of "
+              f"{node_name} (see --help)", file=sys.stderr)
+        return 2
+    return run([factory], args=[sys.argv[0], *argv], prog=executable)
+
+
+def parameter_names(argv: Sequence[str], node_name: str) -> list[str]:
+    """Names of the parameters that ``argv`` sets for ``node_name`` with ``-p``/``--param``
+    ``NAME:=VALUE`` inside ``--ros-args`` (``NODE:NAME:=VALUE`` for another node, or an item
+    without ``:=``, is left to rcl)."""
+    names: list[str] = []
+    inside = False
+    for i, item in enumerate(argv):
+        if item == "--ros-args":
+            inside = True
+        elif item == "--":
+            inside = False
+        elif inside and item in ("-p", "--param") and i + 1 < len(argv) and ":=" in argv[i + 1]:
+            target, _, name = argv[i + 1].split(":=", 1)[0].rpartition(":")
+            if target.lstrip("/") in ("", node_name, "*", "**"):
+                names.append(name)
+    return names
