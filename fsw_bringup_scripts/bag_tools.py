@@ -22,6 +22,7 @@ CLI: ``fsw-bag info BAG``, ``fsw-bag plot BAG --topic T --field F --output FILE.
 
 from __future__ import annotations
 
+import argparse
 import os
 import shutil
 import sqlite3
@@ -35,7 +36,7 @@ from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.rosbag2 import Reader, ReaderError, StoragePlugin, Writer, WriterError
 from rosbags.typesys import Stores, get_typestore
 
-from fsw_bringup_scripts.cli import OneLineArgumentParser
+from fsw_bringup_scripts.cli import OneLineArgumentParser, one_line, output_file
 
 JOINT_STATE = "sensor_msgs/msg/JointState"
 #: MCAP magic (file start and end) and the opcodes used by the repair.
@@ -46,7 +47,12 @@ STORAGE_SUFFIXES = {".mcap": StoragePlugin.MCAP, ".db3": StoragePlugin.SQLITE3}
 
 
 class BagToolError(Exception):
-    """A problem with the user's input (bag, topic, field), reported as one line."""
+    """A problem with the user's input (bag, topic, field), reported as one line; ``argument``
+    names the command-line option it is about ('' for the bag itself)."""
+
+    def __init__(self, message: str, argument: str = "") -> None:
+        super().__init__(message)
+        self.argument = argument
 
 
 @dataclass(frozen=True)
@@ -60,16 +66,19 @@ class TopicInfo:
 
 @dataclass(frozen=True)
 class BagInfo:
-    """Topics and time span (receive time, ns since the epoch) of a bag."""
+    """Topics and time span (receive time, ns since the epoch; None for a bag without
+    messages) of a bag."""
 
     path: Path
     topics: tuple[TopicInfo, ...]
-    start_ns: int
-    end_ns: int
+    start_ns: int | None
+    end_ns: int | None
 
     @property
     def duration_s(self) -> float:
-        """Time span of the bag, s."""
+        """Time span of the bag, s (0 without messages)."""
+        if self.start_ns is None or self.end_ns is None:
+            return 0.0
         return (self.end_ns - self.start_ns) * 1e-9
 
     @property
@@ -96,6 +105,8 @@ def bag_info(path: str | Path) -> BagInfo:
             key = (c.topic, c.msgtype)
             counts[key] = counts.get(key, 0) + c.msgcount
         topics = tuple(TopicInfo(t, m, n) for (t, m), n in sorted(counts.items()))
+        if not sum(counts.values()):  # rosbags' span of no messages is (2**63 - 1, 0)
+            return BagInfo(Path(path), topics, None, None)
         return BagInfo(Path(path), topics, int(reader.start_time), int(reader.end_time))
 
 
@@ -104,10 +115,12 @@ def _extract(msg: object, msgtype: str, field: str) -> float:
         array, _, name = field.rpartition(".")
         array = array or "position"
         if array not in ("position", "velocity", "effort"):
-            raise BagToolError(f"field must be NAME, velocity.NAME or effort.NAME: {field}")
+            raise BagToolError(f"must be NAME, velocity.NAME or effort.NAME, got {field}",
+                               "--field")
         names = list(msg.name)
         if name not in names:
-            raise BagToolError(f"no joint {name!r} in JointState; names are {', '.join(names)}")
+            raise BagToolError(f"no joint {name!r} in JointState; names are {', '.join(names)}",
+                               "--field")
         values = getattr(msg, array)
         if len(values) != len(names):
             raise BagToolError(f"JointState {array}: {len(values)} values for {len(names)} names")
@@ -115,12 +128,12 @@ def _extract(msg: object, msgtype: str, field: str) -> float:
     value: object = msg
     for part in field.split("."):
         if not hasattr(value, part):
-            raise BagToolError(f"{msgtype} has no field {field!r}")
+            raise BagToolError(f"{msgtype} has no field {field!r}", "--field")
         value = getattr(value, part)
     try:
         return float(value)
     except (TypeError, ValueError):
-        raise BagToolError(f"field {field!r} of {msgtype} is not a number") from None
+        raise BagToolError(f"field {field!r} of {msgtype} is not a number", "--field") from None
 
 
 def field_series(path: str | Path, topic: str, field: str) -> tuple[np.ndarray, np.ndarray]:
@@ -129,7 +142,7 @@ def field_series(path: str | Path, topic: str, field: str) -> tuple[np.ndarray, 
         connections = [c for c in reader.connections if c.topic == topic]
         if not connections:
             topics = ", ".join(sorted({c.topic for c in reader.connections}))
-            raise BagToolError(f"topic {topic} is not in the bag; it has {topics}")
+            raise BagToolError(f"topic {topic} is not in the bag; it has {topics}", "--topic")
         times, values = [], []
         for connection, timestamp, raw in reader.messages(connections=connections):
             msg = reader.deserialize(raw, connection.msgtype)
@@ -159,7 +172,7 @@ def plot_field(path: str | Path, topic: str, field: str, output: str | Path) -> 
     try:
         fig.savefig(output)
     except (OSError, ValueError) as error:
-        raise BagToolError(f"cannot write {output}: {error}") from None
+        raise BagToolError(f"cannot write {output}: {error}", "--output") from None
     finally:
         plt.close(fig)
     return output
@@ -268,16 +281,16 @@ def recover(path: str | Path) -> RecoveryReport:
 
 
 def format_info(info: BagInfo) -> str:
-    """Human-readable summary of ``info``."""
+    """Human-readable summary of ``info`` (a bag without messages has no time span)."""
     width = max([len(t.topic) for t in info.topics] + [5])
-    lines = [
-        f"bag:      {info.path}",
-        f"messages: {info.message_count}",
-        f"duration: {info.duration_s:.3f} s",
-        f"start:    {info.start_ns * 1e-9:.9f} s",
-        f"end:      {info.end_ns * 1e-9:.9f} s",
-        "topics:",
-    ]
+    lines = [f"bag:      {info.path}", f"messages: {info.message_count}"]
+    if info.start_ns is None or info.end_ns is None:
+        lines.append("duration: 0 s (the bag holds no messages)")
+    else:
+        lines += [f"duration: {info.duration_s:.3f} s",
+                  f"start:    {info.start_ns * 1e-9:.9f} s",
+                  f"end:      {info.end_ns * 1e-9:.9f} s"]
+    lines.append("topics:")
     lines += [f"  {t.topic:<{width}}  {t.count:>8}  {t.msgtype}" for t in info.topics]
     return "\n".join(lines)
 
@@ -292,7 +305,8 @@ def main(argv: list[str] | None = None) -> int:
     plot_cmd.add_argument("bag")
     plot_cmd.add_argument("--topic", required=True)
     plot_cmd.add_argument("--field", required=True)
-    plot_cmd.add_argument("--output", required=True, help="image file, e.g. alpha.png")
+    plot_cmd.add_argument("--output", required=True, type=image_file,
+                          help="image file, e.g. alpha.png (a format matplotlib writes)")
     recover_cmd = commands.add_parser(
         "recover", help="rebuild metadata.yaml and the index of a bag whose recorder was killed"
     )
@@ -307,10 +321,27 @@ def main(argv: list[str] | None = None) -> int:
                   f"in {report.path} (cut {report.dropped_bytes} bytes of a torn tail)")
         else:
             print(plot_field(args.bag, args.topic, args.field, args.output))
-    except (BagToolError, AnyReaderError, ReaderError) as error:
-        print(f"fsw-bag: error: {error}", file=sys.stderr)
+    except BagToolError as error:
+        where = f"argument {error.argument}: " if error.argument else ""
+        print(f"fsw-bag: error: {where}{one_line(error)}", file=sys.stderr)
+        return 2
+    except (AnyReaderError, ReaderError, OSError) as error:
+        print(f"fsw-bag: error: {args.bag}: cannot read the bag (damaged or truncated?): "
+              f"{one_line(error)}", file=sys.stderr)
         return 2
     return 0
+
+
+def image_file(text: str) -> Path:
+    """argparse type: an image file to write, in a format matplotlib writes (by its suffix)."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    path = output_file(text)
+    formats = FigureCanvasBase.get_supported_filetypes()
+    if path.suffix.lower().lstrip(".") not in formats:
+        raise argparse.ArgumentTypeError(f"{text}: the suffix names no image format; use one "
+                                         f"of {', '.join(sorted(formats))}")
+    return path
 
 
 if __name__ == "__main__":

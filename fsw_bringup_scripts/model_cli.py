@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from fsw_bringup_scripts.cli import output_file
 from fsw_plant.model import DISTURBANCES, SURFACES, VELOCITY_RANGE, linearize
 from fsw_plant.names import indices
 
@@ -80,13 +81,13 @@ def build_parser() -> argparse.ArgumentParser:
     export = sub.add_parser("export", help="write the model matrices at one velocity")
     export.add_argument("--velocity", type=velocity, required=True, help="ft/s")
     export.add_argument("--rigid", action="store_true", help="rigid 4-state model")
-    export.add_argument("--output", type=Path, required=True, help="FILE.json|.npz|.mat")
+    export.add_argument("--output", type=output_file, required=True, help="FILE.json|.npz|.mat")
     locus = sub.add_parser("locus", help="open-loop velocity root locus (Fig. 1) as PNG")
     locus.add_argument("--from", dest="v_from", type=velocity, default=500.0, help="ft/s")
     locus.add_argument("--to", dest="v_to", type=velocity, default=2000.0, help="ft/s")
     locus.add_argument("--points", type=_points, default=300)
     locus.add_argument("--rigid", action="store_true", help="rigid 4-state model")
-    locus.add_argument("--output", type=Path, required=True, help="FILE.png")
+    locus.add_argument("--output", type=output_file, required=True, help="FILE.png")
     margins = sub.add_parser("margins", help="disk and classical margins at the actuator inputs")
     margins.add_argument("--velocity", type=velocity, required=True, help="ft/s")
     margins.add_argument("--design-velocity", type=velocity, default=None,
@@ -174,17 +175,17 @@ def _eig(args) -> None:
 
 def _export(args) -> None:
     if args.output.suffix.lower() not in EXPORT_FORMATS:
-        raise CliError(f"fsw-model: error: --output must end with one of "
+        raise CliError(f"fsw-model: error: argument --output: must end with one of "
                        f"{', '.join(EXPORT_FORMATS)}, got {str(args.output)!r}", status=2)
     write_model(model_document(args.velocity, flexible=not args.rigid), args.output)
 
 
 def _locus(args) -> None:
     if args.output.suffix.lower() != ".png":
-        raise CliError(f"fsw-model: error: --output must end with .png, got "
+        raise CliError(f"fsw-model: error: argument --output: must end with .png, got "
                        f"{str(args.output)!r}", status=2)
     if args.v_to <= args.v_from:
-        raise CliError("fsw-model: error: --to must be greater than --from", status=2)
+        raise CliError("fsw-model: error: argument --to: must be greater than --from", status=2)
     # Imported here: matplotlib is needed (and slow to import) only for this command.
     from fsw_bringup_scripts.locus_figure import open_loop_locus_figure
 

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import shutil
 import sys
 import time
 from collections.abc import Callable, Iterable, Mapping
@@ -46,8 +47,10 @@ from pathlib import Path
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
 from rclpy.context import Context
+from rclpy.exceptions import InvalidTopicNameException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.validate_full_topic_name import validate_full_topic_name
 from rosbags.interfaces import (
     Connection,
     Qos,
@@ -63,7 +66,7 @@ from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
 from rosbags.typesys import Stores, get_typestore
 from rosbags.typesys.store import Typestore
 
-from fsw_bringup_scripts.cli import OneLineArgumentParser
+from fsw_bringup_scripts.cli import OneLineArgumentParser, new_path, number
 from fsw_plant.contract import topics
 from fsw_plant.contract.diagnostics import diagnostic_array
 from fsw_plant.contract.runtime import StopFlag, make_executor, run, spin_until
@@ -80,6 +83,8 @@ SUBSCRIPTION_DEPTH = topics.DATA_DEPTH
 DRAIN_QUIET_S = 0.25
 #: Default period of pushing written messages to the operating system, s (steady time).
 FLUSH_PERIOD = 0.5
+#: Longest ``--duration`` and ``--flush-period``, s (a timer's period in int64 nanoseconds).
+MAX_DURATION_S = 1e9
 #: Subscription QoS of the topics subscribed before their publishers exist: the graph's.
 EXPECTED_QOS = topics.DATA_QOS
 #: The node graph's sample topics and the SAS's law changes, with their types
@@ -326,20 +331,34 @@ def record(
     return RecordSummary(Path(path), storage, counts)
 
 
+def topic_name(text: str) -> str:
+    """argparse type: a full ROS topic name (``/a/b``), as ``--topic`` takes."""
+    try:
+        validate_full_topic_name(text)
+    except InvalidTopicNameException as err:
+        reason = str(err).splitlines()[0].removeprefix("Invalid topic name: ").rstrip(":")
+        raise argparse.ArgumentTypeError(f"{text!r} is not a full topic name: {reason}") from None
+    return text
+
+
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser = OneLineArgumentParser(
         prog="fsw-record",
         description="Record /clock, /diagnostics, /parameter_events and /fsw/* to a rosbag2 bag.",
     )
-    parser.add_argument("-o", "--output", required=True, help="bag directory to create")
+    parser.add_argument("-o", "--output", required=True, type=new_path,
+                        help="bag directory to create (must not exist)")
     parser.add_argument("--storage", choices=sorted(STORAGE_PLUGINS), default="mcap")
-    parser.add_argument("--duration", type=float, help="stop after this many seconds")
+    parser.add_argument("--duration", type=number(high=MAX_DURATION_S, above=0.0, unit="s"),
+                        help="stop after this many seconds")
     parser.add_argument(
-        "--flush-period", type=float, default=FLUSH_PERIOD,
+        "--flush-period", type=number(high=MAX_DURATION_S, above=0.0, unit="s"),
+        default=FLUSH_PERIOD,
         help=f"push written messages to disk every this many seconds (default {FLUSH_PERIOD})",
     )
     parser.add_argument(
-        "--topic", action="append", default=[], help="extra topic to record (repeatable)"
+        "--topic", action="append", default=[], type=topic_name,
+        help="extra topic to record (repeatable)"
     )
     parser.add_argument(
         "--graph-topics", action="store_true",
@@ -350,12 +369,6 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     argv = list(argv or [])
     split = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
     args = parser.parse_args(argv[:split])
-    if args.duration is not None and not args.duration > 0:
-        parser.error(f"--duration must be positive, got {args.duration}")
-    if not args.flush_period > 0:
-        parser.error(f"--flush-period must be positive, got {args.flush_period}")
-    if Path(args.output).exists():
-        parser.error(f"bag path {args.output} exists already; not overwriting")
     args.ros_args = argv[split:]
     return args
 
@@ -381,13 +394,17 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         code = run([make], "single", args=["fsw-record", *args.ros_args], drain=DRAIN_QUIET_S,
-                   progress=lambda: sum(made[0].counts.values()) if made else 0)
+                   progress=lambda: sum(made[0].counts.values()) if made else 0,
+                   prog="fsw-record")
     finally:
         for recorder in made:
             recorder.stop()
         writer.close()
-    total = sum(made[0].counts.values()) if made else 0
-    print(f"wrote {total} messages on {len(made[0].counts) if made else 0} topics to "
+        if not made:  # refused at start (the one line says why): leave no empty bag behind
+            shutil.rmtree(args.output, ignore_errors=True)
+    if not made:
+        return code
+    print(f"wrote {sum(made[0].counts.values())} messages on {len(made[0].counts)} topics to "
           f"{args.output}")
     return code
 

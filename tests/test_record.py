@@ -294,7 +294,7 @@ def test_fsw_record_cli_bad_input(tmp_path):
     for args, fragment in [
         (["-o", str(existing)], "exists already"),
         (["-o", str(tmp_path / "b"), "--storage", "rosbag1"], "invalid choice"),
-        (["-o", str(tmp_path / "c"), "--duration", "-1"], "--duration must be positive"),
+        (["-o", str(tmp_path / "c"), "--duration", "-1"], "argument --duration: must be > 0 s"),
     ]:
         proc = run_cli(*args, env={**os.environ})
         _, err = proc.communicate(timeout=30)
