@@ -5,13 +5,15 @@ sample) or from fsw_gust's gust node (``gust``, configured by its own parameters
 
 ``GraphConfig`` says what to start; ``make_factories`` turns it into node factories for
 fsw_plant.contract.runtime.run or for a caller-driven executor; ``run_lockstep`` spins a graph in
-this process until the plant's ``duration`` is reached and returns what the probe recorded.
+this process until the plant's ``duration`` is reached and returns what the probe recorded;
+``parameter_problems`` checks a configuration with the nodes' own parameter specs before
+anything starts.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -23,12 +25,15 @@ from sensor_msgs.msg import JointState
 
 from fsw_bringup_scripts.cli import NODES
 from fsw_bringup_scripts.injector import Injection, InjectorNode
+from fsw_plant import plant_params
 from fsw_plant.contract import topics
+from fsw_plant.contract.param_spec import ParamSpec
 from fsw_plant.contract.runtime import StopFlag, init_context, make_executor, spin_until
 from fsw_plant.contract.units import from_si, stamp_ns
 from fsw_plant.plant_node import PlantNode
 from fsw_sas.control_law import ControlLaw
 from fsw_sas.sas_node import SasNode
+from fsw_sas.sas_node import specs as sas_specs
 
 
 @dataclass
@@ -76,6 +81,35 @@ class GraphConfig:
 
 
 NodeFactory = Callable[[Context, StopFlag], Node]
+
+
+def parameter_problems(config: GraphConfig, nodes: Iterable[str]) -> list[tuple[str, str, str]]:
+    """What the named nodes' parameter specs refuse in ``config``, as (node, parameter, reason)
+    in the order the parameters are given: a command line checks its values with the nodes'
+    own rules before it starts anything (the injector has no parameters)."""
+    from fsw_gust.gust_node import SPECS as GUST_SPECS
+    from fsw_sas.scheduler_node import specs as scheduler_specs
+
+    given: dict[str, tuple[Sequence[ParamSpec], list[Parameter]]] = {
+        "plant": (plant_params.SPECS, config.plant_parameters()),
+        "sas": (sas_specs(), config.sas_parameters()),
+        "gust": (GUST_SPECS, [Parameter(k, value=v) for k, v in config.gust_parameters.items()]),
+        "scheduler": (scheduler_specs(), [Parameter(k, value=v) for k, v in
+                                          config.scheduler_parameters.items()]),
+    }
+    problems: list[tuple[str, str, str]] = []
+    for node in nodes:
+        if node not in given:
+            continue
+        specs, parameters = given[node]
+        by_name = {spec.name: spec for spec in specs}
+        for parameter in parameters:
+            spec = by_name.get(parameter.name)
+            reason = (f"{node} has no parameter {parameter.name}" if spec is None
+                      else spec.problem(parameter.value))
+            if reason:
+                problems.append((node, parameter.name, reason))
+    return problems
 
 
 def make_factories(config: GraphConfig, nodes: tuple[str, ...],

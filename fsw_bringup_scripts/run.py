@@ -4,9 +4,17 @@
 
 With ``--processes per-node`` each node runs in its own child process (this script again,
 one node each); SIGINT/SIGTERM are forwarded to the children, which are killed if they do
-not exit. The process exits 0 when the plant reaches ``--duration`` or on SIGINT/SIGTERM.
-``--bag PATH`` (one process) records the run with a ``BagRecorder`` in the same executor,
-created first and subscribed to the sample topics at once; the bag is closed on exit.
+not exit. ``--bag PATH`` (one process) records the run with a ``BagRecorder`` in the same
+executor, created first and subscribed to the sample topics at once; the bag is closed on
+exit. The gust node flies the pilot's stick noise unless ``--no-stick-noise`` (its own
+default, so that fsw-run and ``ros2 run fsw_gust gust_node`` fly the same loop).
+
+Every value is checked before anything starts, with the nodes' own parameter rules and the
+combinations (a design whose measurements the plant does not produce, a gust pulse without
+a gust source, ...): a bad one is one line on stderr naming the option, exit code 2. Exit
+code 0 when the plant reaches ``--duration`` or on SIGINT/SIGTERM; 3 (``EXIT_DEPARTED``)
+when the aircraft departed before ``--duration`` (one line on stderr says where; the plant
+stops integrating and the run ends).
 """
 
 from __future__ import annotations
@@ -17,7 +25,15 @@ import subprocess
 import sys
 from typing import TYPE_CHECKING
 
-from fsw_bringup_scripts.cli import NODES
+from fsw_bringup_scripts.cli import (
+    EXIT_DEPARTED,
+    GUST_SOURCES,
+    NODES,
+    OneLineArgumentParser,
+    new_path,
+    node_list,
+    number,
+)
 from fsw_plant.contract.runtime import EXECUTORS, run
 
 if TYPE_CHECKING:
@@ -25,37 +41,99 @@ if TYPE_CHECKING:
 
 #: Wall time the recording process keeps spinning after the stop (last samples), s.
 DRAIN_S = 0.2
+#: The option that sets each node parameter fsw-run gives (for the one-line errors).
+OPTION_OF = {"velocity_ft_s": "--velocity", "dt": "--dt", "pulse_width": "--dt",
+             "duration": "--duration", "mode": "--mode",
+             "min_state_subscribers": "--state-subscribers", "initial_state": "--alpha0",
+             "gust_amplitude": "--gust-pulse", "seed": "--seed"}
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--nodes", default="plant,sas", help=f"comma list from {','.join(NODES)}")
+    p = OneLineArgumentParser(prog="fsw-run", description=__doc__.split("\n\n")[0])
+    p.add_argument("--nodes", type=node_list, default=("plant", "sas"),
+                   help=f"comma list from {','.join(NODES)} (default plant,sas)")
     p.add_argument("--processes", choices=("one", "per-node"), default="one")
     p.add_argument("--executor", choices=EXECUTORS, default="events")
-    p.add_argument("--velocity", type=float, default=1000.0, help="plant airspeed, ft/s")
+    p.add_argument("--velocity", type=number(unit="ft/s"), default=1000.0,
+                   help="plant airspeed, ft/s")
     p.add_argument("--rigid", action="store_true", help="rigid 4-state plant")
-    p.add_argument("--dt", type=float, default=0.001, help="sample time, s")
-    p.add_argument("--duration", type=float, default=0.0, help="sim time, s (0 = forever)")
+    p.add_argument("--dt", type=number(above=0.0, unit="s"), default=0.001,
+                   help="sample time, s")
+    p.add_argument("--duration", type=number(low=0.0, unit="s"), default=0.0,
+                   help="sim time, s (0 = forever)")
     p.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
-    p.add_argument("--state-subscribers", type=int, default=0,
+    p.add_argument("--state-subscribers", type=number(low=0, integer=True), default=0,
                    help="lockstep: the plant waits for this many /fsw/state subscribers "
                    "before step 0 (observers in other processes)")
-    p.add_argument("--alpha0", type=float, default=0.0, help="initial alpha, rad")
+    p.add_argument("--alpha0", type=number(unit="rad"), default=0.0, help="initial alpha, rad")
     p.add_argument("--design", choices=("rigid", "flexible"), default="rigid",
                    help="SAS gains: design-point rigid (4 measurements) or flexible (6)")
-    p.add_argument("--design-velocity", type=float, default=1000.0, help="ft/s")
-    p.add_argument("--gust-pulse", type=float, default=0.0,
+    p.add_argument("--design-velocity", type=number(unit="ft/s"), default=1000.0,
+                   help="ft/s")
+    p.add_argument("--gust-pulse", type=number(unit="ft/s"), default=0.0,
                    help="injector or gust node: one-sample vertical gust pulse at t = 0, ft/s")
-    p.add_argument("--stick-noise", action="store_true",
-                   help="gust node: add the pilot's Gauss-Markov stick noise to the command")
-    p.add_argument("--seed", type=int, default=0, help="gust node: seed of the random signals")
-    p.add_argument("--bag", default="",
+    p.add_argument("--stick-noise", action=argparse.BooleanOptionalAction, default=True,
+                   help="gust node: add the pilot's Gauss-Markov stick noise to the command "
+                        "(default: on, the gust node's own default)")
+    p.add_argument("--seed", type=number(low=0, integer=True), default=0,
+                   help="gust node: seed of the random signals")
+    p.add_argument("--bag", type=new_path, default=None,
                    help="one process only: record to this new bag (MCAP) with a recorder in "
                         "the same executor, subscribed to the sample topics from the start")
-    p.add_argument("--graph", default="",
+    p.add_argument("--graph", type=node_list, default=None,
                    help="all nodes of the graph when this process runs only some of them "
                         "(default: --nodes); the plant waits for an injector in the graph")
     return p
+
+
+def combination_problem(args: argparse.Namespace, graph: tuple[str, ...]) -> str:
+    """Why the options cannot fly together ('' if they can), checked before any import of
+    the graph: the graph holds --nodes, --bag needs one process, a pulse needs a gust source."""
+    missing = [node for node in args.nodes if node not in graph]
+    if missing:
+        return f"argument --graph: must hold every node of --nodes; {missing[0]} is not in it"
+    if args.bag is not None and args.processes == "per-node" and len(args.nodes) > 1:
+        return "argument --bag: needs --processes one (the recorder shares the executor)"
+    if args.gust_pulse and not set(graph) & set(GUST_SOURCES):
+        return ("argument --gust-pulse: no gust source in the graph; add injector or gust "
+                "to --nodes")
+    return ""
+
+
+def graph_problem(args: argparse.Namespace, config: GraphConfig, graph: tuple[str, ...]) -> str:
+    """Why ``config`` cannot fly ('' if it can): a value the nodes' parameter specs refuse (named
+    by its option), or a design flown through measurements the plant does not produce."""
+    from fsw_bringup_scripts.graph import parameter_problems
+    from fsw_plant.linear_model import linear_model
+
+    for node, name, reason in parameter_problems(config, graph):
+        option = OPTION_OF.get(name)
+        where = f"argument {option}: " if option else ""
+        return f"{where}{reason} ({node} node)"
+    if "plant" in graph and "sas" in graph and config.law is not None:
+        produced = linear_model(config.velocity_ft_s, flexible=config.flexible).output_labels
+        lacking = [name for name in config.law.measurements if name not in produced]
+        if lacking:
+            return (f"argument --design: the {args.design} design flies on "
+                    f"{', '.join(lacking)}, which the {'rigid' if args.rigid else 'flexible'} "
+                    "plant does not measure")
+    return ""
+
+
+def velocity_problem(args: argparse.Namespace) -> str:
+    """Why --design-velocity or --alpha0 is out of the model's bounds ('' if neither is)."""
+    from fsw_plant.envelope import DepartureBounds
+    from fsw_plant.model import VELOCITY_RANGE
+
+    lo, hi = VELOCITY_RANGE
+    if not lo <= args.design_velocity <= hi:
+        return (f"argument --design-velocity: {args.design_velocity:g} ft/s is outside the "
+                f"model's range [{lo:g}, {hi:g}] ft/s")
+    bound = DepartureBounds().alpha
+    if abs(args.alpha0) >= bound:
+        return (f"argument --alpha0: |alpha0| = {abs(args.alpha0):g} rad is at or beyond the "
+                f"plant's departure bound {bound:.4g} rad")
+    return ""
 
 
 def config_from(args: argparse.Namespace, graph: list[str]) -> GraphConfig:
@@ -73,9 +151,9 @@ def config_from(args: argparse.Namespace, graph: list[str]) -> GraphConfig:
         mode=args.mode, initial_state=x0 if args.alpha0 else [],
         law=design_law(args.design_velocity, flexible=args.design == "flexible"),
         injection=pulse(args.gust_pulse) if "injector" in graph else None,
-        gust_parameters={"gust_type": "sharp" if args.gust_pulse else "none",
+        gust_parameters={"dt": args.dt, "gust_type": "sharp" if args.gust_pulse else "none",
                          "gust_amplitude": gust_to_si(args.gust_pulse),
-                         "pulse_width": args.dt, "dt": args.dt,
+                         "pulse_width": args.dt,
                          "stick_noise": args.stick_noise,
                          "seed": args.seed} if "gust" in graph else {},
         min_state_subscribers=args.state_subscribers, executor=args.executor)
@@ -126,19 +204,26 @@ def run_per_node(nodes: list[str], argv: list[str]) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    args = parser().parse_args(argv)
-    nodes = [n for n in args.nodes.split(",") if n]
-    if args.processes == "per-node" and len(nodes) > 1:
-        if args.bag:
-            parser().error("--bag needs --processes one")
-        return run_per_node(nodes, argv)
+    p = parser()
+    args = p.parse_args(argv)
+    nodes = tuple(args.nodes)
+    graph = tuple(args.graph or nodes)
+    problem = combination_problem(args, graph)
+    if problem:
+        p.error(problem)
     # The graph is imported only now: --help and argument errors answer at once.
+    problem = velocity_problem(args)
+    config = None if problem else config_from(args, list(graph))
+    problem = problem or graph_problem(args, config, graph)
+    if problem:
+        p.error(problem)
+    if args.processes == "per-node" and len(nodes) > 1:
+        return run_per_node(list(nodes), argv)
     from fsw_bringup_scripts.graph import make_factories
     from fsw_bringup_scripts.record import GRAPH_TOPICS, BagRecorder, open_writer
 
-    config = config_from(args, args.graph.split(",") if args.graph else nodes)
     local: dict = {}
-    factories = make_factories(config, tuple(nodes), local)
+    factories = make_factories(config, nodes, local)
 
     def registered(factory):
         def make(ctx, stop):
@@ -147,16 +232,28 @@ def main(argv: list[str] | None = None) -> int:
             return node
         return make
 
-    if not args.bag:
-        return run([registered(f) for f in factories], args.executor, args=[])
-    writer = open_writer(args.bag)
-    try:
-        recorder = [lambda ctx, stop: BagRecorder(writer, expected_topics=GRAPH_TOPICS,
-                                                  context=ctx)]
-        return run(recorder + [registered(f) for f in factories], args.executor, args=[],
-                   drain=DRAIN_S)
-    finally:
-        writer.close()
+    if args.bag is None:
+        code = run([registered(f) for f in factories], args.executor, args=[], prog="fsw-run")
+    else:
+        writer = open_writer(args.bag)
+        try:
+            recorder = [lambda ctx, stop: BagRecorder(writer, expected_topics=GRAPH_TOPICS,
+                                                      context=ctx)]
+            code = run(recorder + [registered(f) for f in factories], args.executor, args=[],
+                       drain=DRAIN_S, prog="fsw-run")
+        finally:
+            writer.close()
+    return departure_code(code, local.get("fsw_plant"))
+
+
+def departure_code(code: int, plant) -> int:
+    """``code``, or EXIT_DEPARTED with one line on stderr when ``plant`` (the plant node of
+    this process, if any) stopped at a departure."""
+    if code == 0 and plant is not None and plant.protocol.departed:
+        print(f"fsw-run: the aircraft departed after {plant.protocol.k} steps: "
+              f"{plant.protocol.departed}", file=sys.stderr)
+        return EXIT_DEPARTED
+    return code
 
 
 if __name__ == "__main__":
