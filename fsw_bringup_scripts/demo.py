@@ -22,11 +22,14 @@ first ~0.1 s; the summary gives the difference over the run and from ``SETTLE_S`
 References computed with the core: the graph's own sampled-data recursion offline
 (fsw_sas.offline.sampled_loop, same gust sequence; should agree to rounding) and the
 continuous-time closed loop (initial-condition equivalent, or the impulse for ``pulse``).
+
+Exit codes: 0 when the run was flown to ``--duration``; 2 for a bad argument (one line on
+stderr, before anything starts); 3 when the aircraft departed first (the summary of what was
+flown is printed, and one line on stderr says where it departed).
 """
 
 from __future__ import annotations
 
-import argparse
 import shutil
 import sys
 import time
@@ -35,9 +38,11 @@ from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-from fsw_plant.paper import SHARP_GUST_FT_S
+from fsw_bringup_scripts.cli import EXIT_DEPARTED, OneLineArgumentParser, number, output_dir
+from fsw_plant.paper import DESIGN_VELOCITY, SHARP_GUST_FT_S
 
 if TYPE_CHECKING:
+    from fsw_bringup_scripts.graph import GraphConfig
     from fsw_sas.control_law import ControlLaw
     from fsw_sas.offline import Reference
 
@@ -48,6 +53,10 @@ GUSTS = ("step", "initial", "pulse")
 SETTLE_S = 0.1
 #: Longest run the step gust covers (the gust node's pulse_width limit is 10 s), s.
 MAX_STEP_DURATION = 9.9
+#: Longest run of any gust, s of sim time.
+MAX_DURATION = 30.0
+#: Wall time a run may take besides its steps, s, and per step (at least 500 steps/s), s.
+WALL_BASE_S, WALL_PER_STEP_S = 60.0, 2e-3
 
 
 class Samples(Protocol):
@@ -63,7 +72,7 @@ class Samples(Protocol):
 
 
 def settling_time(t: np.ndarray, signal: np.ndarray, fraction: float = 0.05) -> float:
-    """Last time |signal| exceeds ``fraction`` of its peak, s."""
+    """Last time |signal| exceeds ``fraction`` of its peak, s (0 for a signal of zeros)."""
     above = np.nonzero(np.abs(signal) > fraction * np.max(np.abs(signal)))[0]
     return float(t[above[-1]]) if len(above) else 0.0
 
@@ -92,14 +101,15 @@ def describe_gust(gust: str, velocity_ft_s: float, pulse_width: float) -> str:
     }[gust]
 
 
-def summary(rec: Samples, velocity_ft_s: float, gains: ControlLaw,
-            gust: str) -> tuple[dict[str, float], Reference]:
+def summary(rec: Samples, velocity_ft_s: float, gains: ControlLaw, gust: str,
+            dt: float) -> tuple[dict[str, float], Reference]:
     """Peaks, settling time, RMS surfaces, differences from the offline responses; and the
-    continuous-time reference (alpha relative to the air for the step gust)."""
+    continuous-time reference (alpha relative to the air for the step gust). ``rec`` holds the
+    samples flown, every ``dt`` s from t = 0: the whole run, or a departed run up to its last
+    sample (a difference over a window the run did not reach is NaN)."""
     from fsw_sas.offline import continuous_impulse, continuous_initial, sampled_loop
 
     n = len(rec.t) - 1
-    dt = float(rec.t[1] - rec.t[0])
     w = gust_sequence(gust, n)
     x0 = rec.x[0] if gust == "initial" else None
     offline = sampled_loop(velocity_ft_s, True, gains, dt, n, x0=x0, gust_ft_s=w)
@@ -122,16 +132,20 @@ def summary(rec: Samples, velocity_ft_s: float, gains: ControlLaw,
             np.degrees(np.sqrt(np.mean(rec.u[:, j] ** 2))))
     values["max rel. diff. from offline sampled loop"] = float(
         np.max(np.abs(rec.x - offline.x)) / np.max(np.abs(offline.x)))
-    values["max rel. diff. of q from continuous time"] = float(
-        np.max(np.abs(rec.x[2:, i["q"]] - cont.x[2:, i["q"]])) / np.max(np.abs(cont.x[:, i["q"]])))
+    q_scale = np.max(np.abs(cont.x[:, i["q"]]))
+    values["max rel. diff. of q from continuous time"] = _largest(
+        rec.x[2:, i["q"]] - cont.x[2:, i["q"]]) / q_scale
     later = rec.t >= SETTLE_S
-    values[f"  the same from t = {SETTLE_S:g} s on"] = float(
-        np.max(np.abs(rec.x[later, i["q"]] - cont.x[later, i["q"]]))
-        / np.max(np.abs(cont.x[:, i["q"]])))
-    values["max rel. diff. of alpha (air) from continuous time"] = float(
-        np.max(np.abs(alpha_air[2:] - cont.x[2:, i["alpha"]]))
-        / np.max(np.abs(cont.x[:, i["alpha"]])))
+    values[f"  the same from t = {SETTLE_S:g} s on"] = _largest(
+        rec.x[later, i["q"]] - cont.x[later, i["q"]]) / q_scale
+    values["max rel. diff. of alpha (air) from continuous time"] = _largest(
+        alpha_air[2:] - cont.x[2:, i["alpha"]]) / np.max(np.abs(cont.x[:, i["alpha"]]))
     return values, cont
+
+
+def _largest(values: np.ndarray) -> float:
+    """max |values|, NaN for none (a window a departed run did not reach)."""
+    return float(np.max(np.abs(values))) if values.size else float("nan")
 
 
 def plot(rec: Samples, cont: Reference, path: str, velocity_ft_s: float,
@@ -159,77 +173,100 @@ def plot(rec: Samples, cont: Reference, path: str, velocity_ft_s: float,
     plt.close(fig)
 
 
-def fly(velocity_ft_s: float, gains: ControlLaw, gust: str, duration: float, dt: float,
-        executor: str, bag: Path, storage: str = "mcap", quiet: bool = False) -> dict[str, int]:
-    """Run the lockstep graph once in this process, recorded to ``bag``; returns the
-    recorder's message counts by topic."""
+def demo_config(gains: ControlLaw | None, gust: str, duration: float,
+                dt: float, executor: str = "events") -> tuple[GraphConfig, tuple[str, ...]]:
+    """The lockstep graph of one demo run at 1000 ft/s (flexible aircraft) and its nodes."""
     from fsw_bringup_scripts.graph import GraphConfig
-    from fsw_bringup_scripts.graph_bag import run_recorded
     from fsw_plant.contract.units import gust_to_si
 
     x0 = [0.0] * 6
     if gust == "initial":
-        x0[1] = SHARP_GUST_FT_S / velocity_ft_s
+        x0[1] = SHARP_GUST_FT_S / DESIGN_VELOCITY
     width = duration + dt if gust == "step" else dt
-    gust_node = {"gust_type": "sharp", "gust_amplitude": gust_to_si(SHARP_GUST_FT_S),
-                 "pulse_width": width, "dt": dt, "stick_noise": False}
-    config = GraphConfig(velocity_ft_s=velocity_ft_s, flexible=True, dt=dt, duration=duration,
+    gust_node = {"dt": dt, "gust_type": "sharp", "gust_amplitude": gust_to_si(SHARP_GUST_FT_S),
+                 "pulse_width": width, "stick_noise": False}
+    config = GraphConfig(velocity_ft_s=DESIGN_VELOCITY, flexible=True, dt=dt, duration=duration,
                          initial_state=x0 if gust == "initial" else [], law=gains,
                          gust_parameters={} if gust == "initial" else gust_node,
                          executor=executor)
     nodes = ("plant", "sas") if gust == "initial" else ("plant", "sas", "gust")
+    return config, nodes
+
+
+def fly(config: GraphConfig, nodes: tuple[str, ...], bag: Path, storage: str = "mcap",
+        quiet: bool = False) -> tuple[dict[str, int], str]:
+    """Run the lockstep graph once in this process, recorded to ``bag``; returns the
+    recorder's message counts by topic and the plant's departure ('' if it flew to the end)."""
+    from fsw_bringup_scripts.graph_bag import run_recorded
+
+    steps = round(config.duration / config.dt)
 
     def progress(t: float) -> None:
         if not quiet:
-            print(f"\r  sim t = {t:6.3f} / {duration:g} s", end="", file=sys.stderr, flush=True)
+            print(f"\r  sim t = {t:6.3f} / {config.duration:g} s", end="", file=sys.stderr,
+                  flush=True)
 
-    _, counts, _ = run_recorded(config, nodes, bag, storage=storage, progress=progress)
+    _, counts, made = run_recorded(config, nodes, bag, storage=storage, progress=progress,
+                                   wall_timeout=WALL_BASE_S + steps * WALL_PER_STEP_S)
     if not quiet:
         print(file=sys.stderr)
-    return counts
+    return counts, made["plant"].protocol.departed
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description="Design-point closed loop through the node graph")
+    p = OneLineArgumentParser(prog="fsw-demo",
+                              description="Design-point closed loop through the node graph")
     p.add_argument("--gust", choices=GUSTS, default="step",
                    help="sharp gust as a step through /fsw/gust (default), its "
                         "initial-condition equivalent, or a one-sample pulse")
-    p.add_argument("--duration", type=float, default=3.0, help="sim time, s")
-    p.add_argument("--dt", type=float, default=0.001, help="s")
+    p.add_argument("--duration", type=number(high=MAX_DURATION, above=0.0, unit="s"),
+                   default=3.0, help=f"sim time, s (at most {MAX_STEP_DURATION:g} for the step "
+                                     f"gust, {MAX_DURATION:g} else)")
+    p.add_argument("--dt", type=number(above=0.0, unit="s"), default=0.001, help="s")
     p.add_argument("--executor", choices=("events", "single"), default="events")
     p.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap")
-    p.add_argument("--output", default=".",
+    p.add_argument("--output", type=output_dir, default=Path("."),
                    help="directory for fsw_demo_fig12.png and the bag fsw_demo_bag (replaced)")
     args = p.parse_args(argv)
-    if args.gust == "step" and not 0.0 < args.duration <= MAX_STEP_DURATION:
-        p.error(f"--duration must be in (0, {MAX_STEP_DURATION:g}] s for the step gust")
-    out = Path(args.output)
+    if args.gust == "step" and not args.duration <= MAX_STEP_DURATION:
+        p.error(f"argument --duration: must be in (0, {MAX_STEP_DURATION:g}] s for the step "
+                f"gust, got {args.duration:g}")
+    from fsw_bringup_scripts.graph import parameter_problems
+    from fsw_bringup_scripts.graph_bag import read_samples
+    from fsw_sas.designs import design_law
+
+    config, nodes = demo_config(None, args.gust, args.duration, args.dt, args.executor)
+    for node, name, reason in parameter_problems(config, nodes):  # dt comes before pulse_width
+        p.error(f"argument {'--duration' if name == 'duration' else '--dt'}: {reason} "
+                f"({node} node)")
+    gains = config.law = design_law(DESIGN_VELOCITY, flexible=True)  # once the values are good
+    out = args.output
     out.mkdir(parents=True, exist_ok=True)
     png, bag = out / "fsw_demo_fig12.png", out / "fsw_demo_bag"
     if bag.exists():
         shutil.rmtree(bag)
-    from fsw_bringup_scripts.graph_bag import read_samples
-    from fsw_sas.designs import design_law
-
-    gains = design_law(1000.0, flexible=True)
     print(f"gains: {gains.description}; measurements {', '.join(gains.measurements)}")
-    print(f"gust: {describe_gust(args.gust, 1000.0, args.duration + args.dt)}")
+    print(f"gust: {describe_gust(args.gust, DESIGN_VELOCITY, args.duration + args.dt)}")
     print(f"recording to {bag} ({args.storage})")
     start = time.monotonic()
-    counts = fly(1000.0, gains, args.gust, args.duration, args.dt, args.executor, bag,
-                 args.storage)
+    counts, departed = fly(config, nodes, bag, args.storage)
     wall = time.monotonic() - start
     rec = read_samples(bag)
     steps = len(rec.t) - 1
     print(f"{steps} lockstep steps in {wall:.2f} s wall ({steps / wall:.0f} steps/s incl. "
           f"start-up); bag: " + ", ".join(f"{t} {n}" for t, n in sorted(counts.items())))
+    print(f"outcome: {'DEPARTED: ' + departed if departed else 'flown to the end'}")
     print("summary (from the bag):")
-    values, cont = summary(rec, 1000.0, gains, args.gust)
+    values, cont = summary(rec, DESIGN_VELOCITY, gains, args.gust, args.dt)
     for key, value in values.items():
         print(f"  {key:52s} {value:.6g}")
-    plot(rec, cont, str(png), 1000.0,
-         SHARP_GUST_FT_S / 1000.0 if args.gust == "step" else 0.0)
+    plot(rec, cont, str(png), DESIGN_VELOCITY,
+         SHARP_GUST_FT_S / DESIGN_VELOCITY if args.gust == "step" else 0.0)
     print(f"figure: {png}")
+    if departed:
+        print(f"fsw-demo: the aircraft departed after {steps} steps: {departed}",
+              file=sys.stderr)
+        return EXIT_DEPARTED
     return 0
 
 
