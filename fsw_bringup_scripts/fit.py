@@ -22,25 +22,22 @@ and a fit that frees the axis puts it at 0.25 c within 0.01 c); pilot station FS
 24 ft ahead of the cg; it only enters n_z, and no target of the paper fixes it). Residuals are
 relative errors.
 
-Command line: ``fsw-fit [--output FILE]`` rewrites the packaged parameter file.
+Command line (fsw_bringup_scripts.fit_cli): ``fsw-fit [--output FILE]`` rewrites the packaged
+parameter file.
 """
 
 from __future__ import annotations
 
-import argparse
-import datetime
-import sys
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 from scipy.optimize import least_squares
 
 from fsw_plant import paper
-from fsw_plant.aircraft import DataFileError, load_aircraft
+from fsw_plant.aircraft import load_aircraft
 from fsw_plant.model import linearize
-from fsw_plant.parameters import SPECS, ModelParameters, default_parameter_path, write_parameters
+from fsw_plant.parameters import SPECS, ModelParameters
 
 #: Starting point of the fit (also the fixed values of the parameters no stage fits).
 START = ModelParameters(
@@ -199,34 +196,3 @@ def fit(start: ModelParameters = START) -> FitResult:
         residuals.update(stage.residuals(params))
     at_bounds = [n for info in stages for n in info["at_bounds"]]
     return FitResult(params, residuals, at_bounds, stages)
-
-
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="fsw-fit", description=__doc__.split("\n")[0])
-    parser.add_argument("--output", type=Path, default=default_parameter_path(),
-                        help="parameter file to write (default: the packaged one)")
-    args = parser.parse_args(argv)
-    try:
-        result = fit()
-    except DataFileError as err:
-        print(f"fsw-fit: {err}", file=sys.stderr)
-        return 1
-    print(f"{'target':48s} {'rel. error':>11s}")
-    for key, value in result.residuals.items():
-        print(f"{key:48s} {value:+11.2e}")
-    for name in result.at_bounds:
-        print(f"WARNING: {name} landed on a bound")
-    try:
-        write_parameters(
-            args.output, result.params,
-            description="Model parameters fitted by fsw_bringup_scripts.fit to the paper's targets",
-            fitted_on=datetime.date.today().isoformat(),
-            stages=result.stages,
-            residuals=result.residuals,
-            at_bounds=result.at_bounds,
-        )
-    except OSError as err:
-        print(f"fsw-fit: cannot write {args.output}: {err.strerror}", file=sys.stderr)
-        return 1
-    print(f"wrote {args.output}")
-    return 0

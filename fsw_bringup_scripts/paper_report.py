@@ -1,4 +1,5 @@
-"""``fsw-paper --output DIR``: the paper's tables and figures reproduced side by side.
+"""The paper's tables and figures reproduced side by side (``fsw-paper --output DIR``, whose
+command line is fsw_bringup_scripts.paper_cli).
 
 Writes ``report.md`` (every table: paper, ours, relative error, fitted or predicted; the
 fitted parameters; every figure's claim, its reading and whether ours shows it; the physical
@@ -9,10 +10,8 @@ readings and the paper's contradictions, with their arithmetic), ``tables.json``
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
-import sys
 import time
 from pathlib import Path
 
@@ -21,7 +20,6 @@ from threadpoolctl import threadpool_limits
 
 from fsw_bringup_scripts.paper_tables import Row, compute
 from fsw_plant import paper
-from fsw_plant.aircraft import DataFileError
 from fsw_plant.geometry import flap_theory
 from fsw_plant.parameters import SPECS, default_parameter_path
 
@@ -340,26 +338,3 @@ def _reproduce(out: Path, progress) -> dict:
     progress(f"wrote {out}/report.md, tables.json, fig01-fig15.png and two more figures "
              f"in {time.perf_counter() - t0:.1f} s")
     return json.loads((out / "tables.json").read_text())
-
-
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="fsw-paper", description=__doc__.split("\n")[0])
-    parser.add_argument("--output", type=Path, required=True, help="directory to write into")
-    args = parser.parse_args(argv)
-    try:
-        args.output.mkdir(parents=True, exist_ok=True)
-        probe = args.output / ".fsw-paper-write-test"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as err:
-        print(f"fsw-paper: cannot write to {args.output}: {err.strerror}", file=sys.stderr)
-        return 2
-    try:
-        doc = reproduce(args.output)
-    except DataFileError as err:
-        print(f"fsw-paper: {err}", file=sys.stderr)
-        return 1
-    failed = [c for c in doc["claims"] if not c["holds"]]
-    print(f"{len(doc['claims']) - len(failed)} of {len(doc['claims'])} figure claims hold"
-          + (": not " + "; ".join(c["figure"] for c in failed) if failed else ""))
-    return 0
