@@ -46,7 +46,7 @@ from fsw_plant.contract.checks import (
     check_joint_arrays,
     format_ns,
 )
-from fsw_plant.contract.diagnostics import diagnostic_array
+from fsw_plant.contract.diagnostics import MessageCounts, diagnostic_array
 from fsw_plant.contract.param_spec import ParamSpec
 from fsw_plant.contract.runtime import StopFlag, node_main
 from fsw_plant.contract.units import M_PER_FT, gust_to_si
@@ -150,6 +150,7 @@ class GustNode(Node):
         self._gust_writer = VectorWriter(3, topics.GUST_FRAME)
         self._command_writer = VectorWriter(6, topics.COMMAND_FRAME)
         self._state_reader = JointStateReader()
+        self.messages = MessageCounts()
         qos = topics.DATA_QOS
         self._gust_pub = self.create_publisher(Vector3Stamped, topics.GUST, qos)
         self._command_pub = self.create_publisher(TwistStamped, topics.PITCH_RATE_COMMAND, qos)
@@ -198,8 +199,11 @@ class GustNode(Node):
         self._command_pub.publish(self._command_writer.encode(
             sec, nanosec, (0.0, 0.0, 0.0, 0.0, command, 0.0)))
         self.published += 1
+        self.messages.published(topics.GUST)
+        self.messages.published(topics.PITCH_RATE_COMMAND)
 
     def _on_state(self, data: bytes) -> None:
+        self.messages.received(topics.STATE)
         try:
             state = self._state_reader.decode(data)
         except WireError as exc:
@@ -238,7 +242,7 @@ class GustNode(Node):
             "samples_published": self.published, "last_sample_time_s": last,
             "rejected_parameter_changes": self.refused_changes,
             "last_rejection": self.last_refusal, "repeated_samples": self.stamps.repeats,
-            **self.rejections.values()}))
+            **self.rejections.values(), **self.messages.values()}))
 
 
 def main(args: list[str] | None = None) -> int:

@@ -29,7 +29,7 @@ from fsw_plant import plant_params
 from fsw_plant.aircraft import load_aircraft
 from fsw_plant.contract import params, topics
 from fsw_plant.contract.checks import Rejection, check_finite, check_joint_arrays, check_names
-from fsw_plant.contract.diagnostics import diagnostic_array
+from fsw_plant.contract.diagnostics import MessageCounts, diagnostic_array
 from fsw_plant.contract.runtime import StopFlag, node_main
 from fsw_plant.contract.units import airspeed_to_si, from_si, gust_from_si, split_ns, to_si
 from fsw_plant.contract.wire import (
@@ -84,6 +84,7 @@ class PlantNode(Node):
         self._airspeed_writer = VectorWriter(6, topics.AIRSPEED_FRAME)
         self._surfaces_reader, self._gust_reader = JointStateReader(), VectorReader(3)
         self._surface_names: tuple[str, ...] | None = None
+        self.messages = MessageCounts()
         qos = topics.DATA_QOS
         self._pub_clock = self.create_publisher(Clock, topics.CLOCK, qos)
         self._pub_state = self.create_publisher(JointState, topics.STATE, qos)
@@ -116,6 +117,7 @@ class PlantNode(Node):
         self._do(self.protocol.reject(topic, rejection))
 
     def _on_surfaces(self, data: bytes) -> None:
+        self.messages.received(topics.SURFACES)
         try:
             msg = self._surfaces_reader.decode(data)
         except WireError as exc:
@@ -133,6 +135,7 @@ class PlantNode(Node):
         return None
 
     def _on_gust(self, data: bytes) -> None:
+        self.messages.received(topics.GUST)
         try:
             msg = self._gust_reader.decode(data)
         except WireError as exc:
@@ -251,10 +254,13 @@ class PlantNode(Node):
             sec, nanosec, to_si(plant.outputs, plant.measure()).tolist()))
         self._pub_state.publish(self._state_writer.encode(
             sec, nanosec, to_si(plant.states, plant.x).tolist()))
+        self.messages.published(topics.MEASUREMENTS)
+        self.messages.published(topics.STATE)
 
     def _publish_diagnostics(self) -> None:
         level, message = self.protocol.status()
-        self._pub_diag.publish(diagnostic_array(self, level, message, self.protocol.values()))
+        self._pub_diag.publish(diagnostic_array(self, level, message, {
+            **self.protocol.values(), **self.messages.values()}))
 
 
 def main(args: list[str] | None = None) -> int:

@@ -38,7 +38,7 @@ from fsw_plant.contract.checks import (
     check_joint_arrays,
     check_names,
 )
-from fsw_plant.contract.diagnostics import diagnostic_array
+from fsw_plant.contract.diagnostics import MessageCounts, diagnostic_array
 from fsw_plant.contract.param_spec import ParamSpec
 from fsw_plant.contract.runtime import StopFlag, node_main
 from fsw_plant.contract.units import from_si, to_si
@@ -136,6 +136,7 @@ class SasNode(Node):
                                                           self._refused))
         self.add_post_set_parameters_callback(self._apply)
         self._samples_reader, self._command_reader = JointStateReader(), VectorReader(6)
+        self.messages = MessageCounts()
         self._writers: dict[tuple[str, ...], JointStateWriter] = {}
         self._checked: tuple[tuple[str, ...], tuple[str, ...]] | None = None
         qos = topics.DATA_QOS
@@ -185,6 +186,7 @@ class SasNode(Node):
         self._do(self.protocol.reject(topic, rejection))
 
     def _on_sample(self, data: bytes) -> None:
+        self.messages.received(self.samples_topic)
         try:
             msg = self._samples_reader.decode(data)
         except WireError as exc:
@@ -202,6 +204,7 @@ class SasNode(Node):
         return None
 
     def _on_command(self, data: bytes) -> None:
+        self.messages.received(topics.PITCH_RATE_COMMAND)
         try:
             msg = self._command_reader.decode(data)
         except WireError as exc:
@@ -230,6 +233,7 @@ class SasNode(Node):
                     writer = self._writers[action.surfaces] = JointStateWriter(action.surfaces)
                 self._pub.publish(writer.encode(action.sec, action.nanosec,
                                                 to_si(action.surfaces, action.u).tolist()))
+                self.messages.published(topics.SURFACES)
             elif type(action) is LawChange:
                 self._publish_change(action)
             elif action.level == "warning":
@@ -256,7 +260,8 @@ class SasNode(Node):
             "velocity_ft_s": float(self.get_parameter("velocity_ft_s").value),
             "refused_blends": self.refused_blends,
             "command_publishers": self._command_sub.get_publisher_count(),
-            "rejected_gain_sets": self.refused_gain_sets, "last_rejection": self.last_refusal}))
+            "rejected_gain_sets": self.refused_gain_sets, "last_rejection": self.last_refusal,
+            **self.messages.values()}))
 
 
 def main(args: list[str] | None = None) -> int:
