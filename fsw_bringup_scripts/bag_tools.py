@@ -123,7 +123,8 @@ def _extract(msg: object, msgtype: str, field: str) -> float:
                                "--field")
         values = getattr(msg, array)
         if len(values) != len(names):
-            raise BagToolError(f"JointState {array}: {len(values)} values for {len(names)} names")
+            raise BagToolError(f"JointState {array}: {len(values)} values for {len(names)} names",
+                               "--field")
         return float(values[names.index(name)])
     value: object = msg
     for part in field.split("."):

@@ -25,7 +25,8 @@ continuous-time closed loop (initial-condition equivalent, or the impulse for ``
 
 Exit codes: 0 when the run was flown to ``--duration``; 2 for a bad argument (one line on
 stderr, before anything starts); 3 when the aircraft departed first (the summary of what was
-flown is printed, and one line on stderr says where it departed).
+flown is printed, and one line on stderr says where it departed); 1 when the graph did not
+finish within its wall-time bound.
 """
 
 from __future__ import annotations
@@ -249,7 +250,11 @@ def main(argv: list[str] | None = None) -> int:
     print(f"gust: {describe_gust(args.gust, DESIGN_VELOCITY, args.duration + args.dt)}")
     print(f"recording to {bag} ({args.storage})")
     start = time.monotonic()
-    counts, departed = fly(config, nodes, bag, args.storage)
+    try:
+        counts, departed = fly(config, nodes, bag, args.storage)
+    except TimeoutError as err:  # the graph did not fly (the bag holds what it recorded)
+        print(f"fsw-demo: error: {err}", file=sys.stderr)
+        return 1
     wall = time.monotonic() - start
     rec = read_samples(bag)
     steps = len(rec.t) - 1

@@ -43,9 +43,8 @@ if TYPE_CHECKING:
 DRAIN_S = 0.2
 #: The option that sets each node parameter fsw-run gives (for the one-line errors).
 OPTION_OF = {"velocity_ft_s": "--velocity", "dt": "--dt", "pulse_width": "--dt",
-             "duration": "--duration", "mode": "--mode",
-             "min_state_subscribers": "--state-subscribers", "initial_state": "--alpha0",
-             "gust_amplitude": "--gust-pulse", "seed": "--seed"}
+             "duration": "--duration", "min_state_subscribers": "--state-subscribers",
+             "initial_state": "--alpha0", "gust_amplitude": "--gust-pulse", "seed": "--seed"}
 
 
 def parser() -> argparse.ArgumentParser:
@@ -120,7 +119,7 @@ def graph_problem(args: argparse.Namespace, config: GraphConfig, graph: tuple[st
     return ""
 
 
-def velocity_problem(args: argparse.Namespace) -> str:
+def bounds_problem(args: argparse.Namespace) -> str:
     """Why --design-velocity or --alpha0 is out of the model's bounds ('' if neither is)."""
     from fsw_plant.envelope import DepartureBounds
     from fsw_plant.model import VELOCITY_RANGE
@@ -212,7 +211,7 @@ def main(argv: list[str] | None = None) -> int:
     if problem:
         p.error(problem)
     # The graph is imported only now: --help and argument errors answer at once.
-    problem = velocity_problem(args)
+    problem = bounds_problem(args)
     config = None if problem else config_from(args, list(graph))
     problem = problem or graph_problem(args, config, graph)
     if problem:
