@@ -34,7 +34,8 @@ from fsw_sas.sas_node import SasNode
 @dataclass
 class GraphConfig:
     """What to run: plant settings (paper's units; ``velocity_profile`` as the plant's
-    parameter, [t0, v0, t1, v1, ...] s and ft/s), the SAS's law, an optional injector."""
+    parameter, [t0, v0, t1, v1, ...] s and ft/s), the SAS's law (with the velocity of its gains,
+    ft/s), an optional injector."""
 
     velocity_ft_s: float = 1000.0
     velocity_profile: list[float] = field(default_factory=list)
@@ -44,6 +45,7 @@ class GraphConfig:
     mode: str = "lockstep"
     initial_state: list[float] = field(default_factory=list)
     law: ControlLaw | None = None
+    law_velocity_ft_s: float = 1000.0
     injection: Injection | None = None
     lockstep_timeout: float = 1.0
     min_state_subscribers: int = 0
@@ -72,7 +74,8 @@ class GraphConfig:
     def sas_parameters(self) -> list[Parameter]:
         if self.law is None:
             return []
-        return [Parameter(k, value=v) for k, v in self.law.parameters().items()]
+        return [Parameter(k, value=v) for k, v in self.law.parameters().items()] + [
+            Parameter("velocity_ft_s", value=float(self.law_velocity_ft_s))]
 
 
 NodeFactory = Callable[[Context, StopFlag], Node]

@@ -221,8 +221,7 @@ class PlantNode(Node):
                     action.period_s, lambda: self._do(self.protocol.on_tick()))]
             elif type(action) is StopTimers:
                 self._stop_timers()
-            elif type(action) is Finished and action.reason == "duration" \
-                    and self.exit_at_end and self._stop is not None:
+            elif type(action) is Finished and self.exit_at_end and self._stop is not None:
                 self._stop.set()
 
     def _log(self, action: Log) -> None:

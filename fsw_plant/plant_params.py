@@ -59,7 +59,8 @@ SPECS = (
               read_only=True),
     ParamSpec("start_delay", 0.2, "wall time between discovering the peers and step 0, so "
               "that every discovered endpoint is matched", "s", 0.0, 60.0, read_only=True),
-    ParamSpec("exit_at_end", True, "ask the process to exit when duration is reached",
+    ParamSpec("exit_at_end", True, "ask the process to exit when duration is reached or "
+              "the plant departs",
               read_only=True),
     ParamSpec("aircraft_file", "", "aircraft JSON (Table 1 data); empty = the packaged file",
               read_only=True),

@@ -3,11 +3,17 @@
 The gains in force at blend fraction s in [0, 1] are (1 - s) G_old + s G_new (output gains,
 stick gains and feedthrough: ``ControlLaw.blend``), with s rising linearly over the blend time
 in sample time. Before a blend starts, the frozen continuous closed loop is checked at every
-fraction of a fine grid: a blend whose path passes through an unstable frozen loop is refused.
+fraction of a fine grid: a blend whose path passes through a frozen loop that diverges faster
+than ``MAX_DIVERGENCE_PER_S`` is refused. That bound is MIL-F-8785C's Level 3 phugoid limit
+(time to double at least 55 s), the slowest divergence a pilot still flies: the scheduled
+designs' phugoid turns slightly unstable near the top of the envelope (about +0.01 1/s at
+2400 ft/s for the flaperon design), which must not stop the schedule, while a law that
+destabilizes the short period or the bending mode (real parts of order 1 1/s) is refused.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -21,10 +27,15 @@ if TYPE_CHECKING:
 
 #: Fractions at which the frozen loop of a blend path is checked.
 CHECK_FRACTIONS = np.linspace(0.0, 1.0, 41)
+#: Shortest time to double a frozen loop may have along a blend path, s (MIL-F-8785C,
+#: 3.2.1.2: Level 3 phugoid, T2 >= 55 s).
+MIN_TIME_TO_DOUBLE_S = 55.0
+#: The largest real part a frozen loop may have along a blend path, 1/s.
+MAX_DIVERGENCE_PER_S = math.log(2.0) / MIN_TIME_TO_DOUBLE_S
 
 
 class BlendRefusedError(ValueError):
-    """The blend path passes through an unstable frozen closed loop."""
+    """The blend path passes through a frozen closed loop diverging too fast."""
 
 
 def blend_fraction(elapsed: float, duration: float) -> float:
@@ -43,7 +54,8 @@ class BlendCheck:
 
     @property
     def stable(self) -> bool:
-        return bool(np.all(self.max_real < 0.0))
+        """No frozen loop on the path diverges faster than MAX_DIVERGENCE_PER_S."""
+        return bool(np.all(self.max_real <= MAX_DIVERGENCE_PER_S))
 
 
 def check_blend(plant: control.StateSpace, old: ControlLaw, new: ControlLaw,
@@ -59,8 +71,9 @@ def require_stable_blend(plant: control.StateSpace, old: ControlLaw,
     """``check_blend``, raising BlendRefusedError with the first unstable fraction."""
     check = check_blend(plant, old, new)
     if not check.stable:
-        k = int(np.argmax(check.max_real >= 0.0))
+        k = int(np.argmax(check.max_real > MAX_DIVERGENCE_PER_S))
         raise BlendRefusedError(
             f"blend refused: frozen closed loop unstable at fraction {check.fractions[k]:.3f} "
-            f"(largest real part {check.max_real[k]:+.3g} 1/s)")
+            f"(largest real part {check.max_real[k]:+.3g} 1/s: it doubles in "
+            f"{math.log(2.0) / check.max_real[k]:.3g} s, under {MIN_TIME_TO_DOUBLE_S:g} s)")
     return check

@@ -234,6 +234,8 @@ class SasNode(Node):
                 self._publish_change(action)
             elif action.level == "warning":
                 self.get_logger().warning(action.text, throttle_duration_sec=1.0)
+            elif action.level == "debug":
+                self.get_logger().debug(action.text)
             else:
                 self.get_logger().info(action.text)
 

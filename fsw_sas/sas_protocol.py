@@ -73,7 +73,9 @@ class Answer:
 
 @dataclass(frozen=True)
 class Log:
-    """Log ``text`` at ``level`` ('info' or 'warning')."""
+    """Log ``text`` at ``level`` ('debug', 'info' or 'warning'). Blends are 'debug': a
+    following scheduler pushes several a second, and ``/fsw/gain_changes`` and the
+    diagnostics (``law_changes``) already tell each one."""
 
     level: str
     text: str
@@ -170,7 +172,7 @@ class SasProtocol:
         sample, or switch at once (see the module docstring)."""
         if self.would_blend(law):
             self._incoming = (law, velocity_ft_s)
-            return [Log("info", f"blending over {self.settings.blend_time:g} s to: "
+            return [Log("debug", f"blending over {self.settings.blend_time:g} s to: "
                                 f"{law.description}")]
         self._target = self._incoming = None
         self._install(law)
@@ -204,7 +206,7 @@ class SasProtocol:
         if s >= 1.0:
             target, self._target = self._target, None
             self._install(target)
-            return self.law, [Log("info", f"gains now: {target.description}")]
+            return self.law, [Log("debug", f"gains now: {target.description}")]
         return self.law.blend(self._target, s), []
 
     # -- samples ---------------------------------------------------------------------------

@@ -40,7 +40,7 @@ class Flight:
     = 0..N-1, SURFACES order, as the plant applied them), ``velocity`` (airspeed of each
     step, ft/s); ``changes``: each law change as it flew (its first sample's stamp);
     ``departed``: why the plant stopped before N steps ('' if it flew them all);
-    ``saturated``: commands beyond the actuator limits (the SAS's count);
+    ``saturated``: per step, whether the SAS counted its command beyond the actuator limits;
     ``limited_steps``: steps on which the plant's own limits were active."""
 
     t: np.ndarray
@@ -49,7 +49,7 @@ class Flight:
     velocity: np.ndarray
     changes: tuple[RecordedChange, ...]
     departed: str
-    saturated: int
+    saturated: np.ndarray
     limited_steps: int
 
     def law_velocity(self) -> np.ndarray:
@@ -71,7 +71,7 @@ def _fly(plant: SampledPlant, law: ControlLaw, velocity_ft_s: float,
     protocol = SasProtocol(law, settings, "/fsw/measurements", "/fsw/pitch_rate_command",
                            lambda: 0.0, lambda: True, velocity_ft_s)
     dt_ns = round(plant.dt * 1e9)
-    xs, us, speeds, changes = [plant.x], [], [], []
+    xs, us, speeds, changes, saturated = [plant.x], [], [], [], []
     departed, limited = "", 0
     for k in range(len(theta_c)):
         change = change_at(k)
@@ -80,13 +80,14 @@ def _fly(plant: SampledPlant, law: ControlLaw, velocity_ft_s: float,
         sec, nanosec = divmod(k * dt_ns, 1_000_000_000)
         protocol.on_command(sec, nanosec, float(theta_c[k]))
         speeds.append(plant.velocity_ft_s)
-        answer = None
+        answer, before = None, protocol.saturated
         for action in protocol.on_sample(sec, nanosec, plant.outputs, plant.measure()):
             if type(action) is Answer:
                 answer = action
             elif type(action) is LawChange:
                 changes.append(RecordedChange(k * dt_ns, action.law, action.velocity_ft_s,
                                               action.blend_time))
+        saturated.append(protocol.saturated > before)
         surfaces = plant.held_surfaces()
         surfaces[indices(SURFACES, answer.surfaces, "surface")] = answer.u
         outcome = plant.step(surfaces, float(gust_ft_s[k]))
@@ -98,7 +99,7 @@ def _fly(plant: SampledPlant, law: ControlLaw, velocity_ft_s: float,
         us.append(plant.held_surfaces())
     return Flight(t=plant.dt * np.arange(len(xs)), x=np.array(xs), u=np.array(us),
                   velocity=np.array(speeds), changes=tuple(changes), departed=departed,
-                  saturated=protocol.saturated, limited_steps=limited)
+                  saturated=np.array(saturated[:len(us)], dtype=bool), limited_steps=limited)
 
 
 def fly_changes(plant: SampledPlant, law: ControlLaw, velocity_ft_s: float,

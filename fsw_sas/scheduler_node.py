@@ -136,7 +136,7 @@ class GainSchedulerNode(Node):
         self.last_failure = ""
         self._in_flight = False
         self._threshold = float(self.get_parameter("follow_threshold_ft_s").value)
-        self._clients: dict[str, object] = {}
+        self._push_clients: dict[str, object] = {}
         self._airspeed_reader = VectorReader(6)
         self._pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS,
                                                topics.DIAGNOSTICS_DEPTH)
@@ -227,7 +227,10 @@ class GainSchedulerNode(Node):
             self.get_logger().warning(f"rejected {topics.AIRSPEED} malformed: {exc}",
                                       throttle_duration_sec=1.0)
             return
-        self.heard_ft_s = airspeed_from_si(sample.values[0])
+        # The airspeed travels in m/s: back in ft/s it may be one rounding off the plant's
+        # (900 -> 899.9999999999999, off a schedule starting at 900); a micro-ft/s is far
+        # below any airspeed that matters.
+        self.heard_ft_s = round(airspeed_from_si(sample.values[0]), 6)
         self._follow()
 
     def _follow(self) -> None:
@@ -245,9 +248,9 @@ class GainSchedulerNode(Node):
         if sas in self._local:
             result = self._local[sas].set_parameters_atomically(parameters)
             return self._pushed(heard, result.successful, result.reason or description)
-        client = self._clients.get(sas)
+        client = self._push_clients.get(sas)
         if client is None:
-            client = self._clients[sas] = self.create_client(
+            client = self._push_clients[sas] = self.create_client(
                 SetParametersAtomically, f"/{sas}/set_parameters_atomically")
         if not client.service_is_ready():
             self.pushed_ft_s = None          # try again at the next airspeed sample

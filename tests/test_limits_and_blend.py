@@ -76,3 +76,15 @@ def test_blend_through_an_unstable_frozen_loop_is_refused(laws):
     assert not check_blend(plant, old, bad).stable
     with pytest.raises(BlendRefusedError, match="fraction"):
         require_stable_blend(plant, old, bad)
+
+
+def test_a_slowly_diverging_phugoid_does_not_stop_the_schedule():
+    """The flaperon schedule near 2400 ft/s: its phugoid doubles in about a minute (a Level 3
+    phugoid, MIL-F-8785C); a blend between neighbouring gains there is flown."""
+    from fsw_sas.blend import MAX_DIVERGENCE_PER_S
+    from fsw_sas.schedule import synthesize_schedule
+
+    schedule = synthesize_schedule([2300.0, 2400.0], flexible=True, gamma=1.0, beta=0.0)
+    plant = linearize(2390.0, flexible=True)
+    check = require_stable_blend(plant, schedule.law(2380.0), schedule.law(2390.0))
+    assert 0.0 < check.max_real.max() <= MAX_DIVERGENCE_PER_S

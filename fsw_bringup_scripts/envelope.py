@@ -1,0 +1,230 @@
+"""``fsw-envelope``: accelerate through the speed envelope twice, fixed gains and scheduled.
+
+    fsw-envelope [--output out/envelope] [--design flaperon] [--start 600] [--end 2400]
+                 [--acceleration 30] [--fixed 1000] [--threshold 10] [--processes one]
+
+Both flights fly the same ramp (``fsw_bringup_scripts.envelope_flight``) in Dryden turbulence
+with the pilot's stick noise: ``fixed`` with the design's gains at ``--fixed`` ft/s,
+``scheduled`` with the gain scheduler following the airspeed. Each goes to a bag
+(``OUTPUT/fixed``, ``OUTPUT/scheduled``); ``OUTPUT/envelope.png`` overlays them (airspeed, q,
+alpha, Z_T, both surfaces, the gains' velocity) and ``OUTPUT/summary.json`` holds the numbers
+printed: where the fixed-gain flight departs beside the linear boundary of its sampled loop,
+the scheduled flight's surface RMS and saturation per speed band, and how closely each bag
+matches its replay offline. Exit 0 when both flights were flown and each matches its replay
+to 1e-9 (a departure is a reported outcome), 1 when one does not or a flight could not be
+flown (a node failed, the graph stalled), 2 on a bad argument.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import shutil
+import sys
+import time
+from pathlib import Path
+
+from fsw_bringup_scripts.cli import OneLineArgumentParser
+
+#: Largest state difference between a bag and its offline replay (relative to the largest
+#: state) for the graph to count as the offline loop: lockstep is exact, so only the rounding
+#: of the gust's SI conversion is left (about 1e-16).
+REPLAY_TOLERANCE = 1e-9
+
+
+def _positive(text: str) -> float:
+    value = float(text)
+    if not (math.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
+    return value
+
+
+def _speed(text: str) -> float:
+    value = _positive(text)
+    if not 100.0 <= value <= 3000.0:
+        raise argparse.ArgumentTypeError(f"must lie in the model's 100..3000 ft/s, got {text}")
+    return value
+
+
+def _threshold(text: str) -> float:
+    value = float(text)
+    if not (math.isfinite(value) and 0.0 <= value <= 1000.0):
+        raise argparse.ArgumentTypeError(f"must lie in 0..1000 ft/s, got {text}")
+    return value
+
+
+def _seed(text: str) -> int:
+    value = int(text)
+    if not 0 <= value <= 2**31 - 2:
+        raise argparse.ArgumentTypeError(f"must lie in 0..{2**31 - 2}, got {text}")
+    return value
+
+
+def parser() -> argparse.ArgumentParser:
+    p = OneLineArgumentParser(prog="fsw-envelope", description=__doc__.split("\n\n")[0])
+    p.add_argument("--output", default="out/envelope", help="directory of the bags, figure "
+                   "and summary (default out/envelope)")
+    p.add_argument("--overwrite", action="store_true", help="replace bags already there")
+    p.add_argument("--design", choices=("rigid", "canard", "flaperon", "both"),
+                   default="flaperon", help="the design flown, fixed and scheduled: the rigid "
+                   "design (4 measurements) or a flexible Table 5 design (6)")
+    p.add_argument("--start", type=_speed, default=600.0, help="ramp start, ft/s")
+    p.add_argument("--end", type=_speed, default=2400.0, help="ramp end, ft/s")
+    p.add_argument("--acceleration", type=_positive, default=30.0, help="ft/s^2")
+    p.add_argument("--fixed", type=_speed, default=1000.0,
+                   help="velocity of the fixed gains, ft/s")
+    p.add_argument("--threshold", type=_threshold, default=10.0,
+                   help="the scheduler pushes when the airspeed has moved this much, ft/s")
+    p.add_argument("--dt", type=_positive, default=0.001, help="sample time, s")
+    p.add_argument("--seed", type=_seed, default=0,
+                   help="Dryden (seed) and stick (seed + 1) noise")
+    p.add_argument("--no-stick-noise", dest="stick_noise", action="store_false",
+                   help="fly without the pilot's stick noise")
+    p.add_argument("--processes", choices=("one", "per-node"), default="one",
+                   help="the graph in this process, or one process per node")
+    p.add_argument("--flights", default="fixed,scheduled",
+                   help="comma list of the flights to fly (fixed, scheduled)")
+    p.add_argument("--child", help=argparse.SUPPRESS)
+    p.add_argument("--flight", help=argparse.SUPPRESS)
+    return p
+
+
+def _scenario(args: argparse.Namespace, p: argparse.ArgumentParser):
+    from fsw_bringup_scripts.envelope_flight import Scenario
+
+    if args.start == args.end:
+        p.error("argument --end: must differ from --start")
+    if not 1e-5 <= args.dt <= 0.1:
+        p.error(f"argument --dt: must lie in 1e-05..0.1 s, got {args.dt:g}")
+    try:
+        return Scenario(design=args.design, start_ft_s=args.start, end_ft_s=args.end,
+                        acceleration=args.acceleration, fixed_ft_s=args.fixed,
+                        threshold_ft_s=args.threshold, dt=args.dt, seed=args.seed,
+                        stick_noise=args.stick_noise)
+    except ValueError as err:
+        p.error(f"argument --fixed: {err}")
+
+
+def _child(scenario, node: str, flight: str) -> int:
+    """One node of a per-node flight (the plant waits for the recorder of the caller)."""
+    from fsw_bringup_scripts.graph import make_factories
+    from fsw_plant.contract.runtime import run
+
+    config = scenario.config(flight, min_state_subscribers=1)
+    return run(make_factories(config, (node,), {}), args=[])
+
+
+class _Progress:
+    """One line on stderr per second of wall time: sim time flown and airspeed."""
+
+    def __init__(self, scenario, flight: str) -> None:
+        self.scenario, self.flight = scenario, flight
+        self.next = time.monotonic()
+
+    def __call__(self, t: float) -> None:
+        if time.monotonic() < self.next:
+            return
+        self.next = time.monotonic() + 1.0
+        total = self.scenario.profile.duration
+        print(f"  {self.flight}: t = {t:6.2f} of {total:.2f} s, "
+              f"{self.scenario.profile.velocity(t):6.0f} ft/s", file=sys.stderr, flush=True)
+
+
+def _report(scenario, results: dict, boundary) -> dict:
+    """Print the tables; the summary's numbers."""
+    summary: dict = {"scenario": {k: v for k, v in vars(scenario).items()
+                                  if not k.startswith("_") and k != "schedule"}}
+    print(f"\nfsw-envelope: {scenario.design} design, {scenario.start_ft_s:g} -> "
+          f"{scenario.end_ft_s:g} ft/s at {scenario.acceleration:g} ft/s^2, dt "
+          f"{scenario.dt:g} s, Dryden turbulence"
+          f"{' and stick noise' if scenario.stick_noise else ''} (seed {scenario.seed})")
+    print(f"  {'flight':10s} {'steps':>7s} {'wall s':>7s} {'departed at':>13s} "
+          f"{'saturated':>10s} {'bag vs replay':>14s}")
+    for name, r in results.items():
+        departed = f"{r.departure_ft_s:8.1f} ft/s" if r.departure_ft_s else "no"
+        print(f"  {name:10s} {len(r.replay.u):7d} {r.wall_s:7.1f} {departed:>13s} "
+              f"{r.replay.saturated.mean():10.1%} {r.replay_error:14.1e}")
+        summary[name] = {"steps": len(r.replay.u), "wall_s": r.wall_s,
+                         "departure_ft_s": r.departure_ft_s, "departure": r.replay.departed,
+                         "saturated_fraction": float(r.replay.saturated.mean()),
+                         "replay_error": r.replay_error, "law_changes": len(r.replay.changes),
+                         "bands": [vars(b) for b in r.bands()]}
+    fixed = results.get("fixed")
+    if fixed is not None:
+        predicted = boundary.velocity
+        summary["fixed_boundary"] = {"velocity_ft_s": predicted, "mode": boundary.mode}
+        print(f"\n  fixed gains at {scenario.fixed_ft_s:g} ft/s: the sampled loop's first "
+              f"instability above them (linear, {boundary.mode or 'none'}) at "
+              f"{predicted:.1f} ft/s" if predicted else "\n  fixed gains: no linear "
+              "instability on the ramp")
+        if fixed.departure_ft_s and predicted:
+            error = fixed.departure_ft_s / predicted - 1.0
+            summary["fixed_boundary"]["departure_error"] = error
+            print(f"  {'':12s} {'predicted':>10s} {'graph':>10s} {'rel. error':>11s}")
+            print(f"  {'departure':12s} {predicted:10.1f} {fixed.departure_ft_s:10.1f} "
+                  f"{error:+11.2%}   (ft/s)")
+    scheduled = results.get("scheduled")
+    if scheduled is not None:
+        print(f"\n  scheduled flight: {len(scheduled.replay.changes)} law changes; surface RMS "
+              "(deg) and saturated commands per speed band")
+        print(f"  {'band ft/s':>12s} {'flaperon':>9s} {'canard':>9s} {'saturated':>10s}")
+        for b in scheduled.bands():
+            print(f"  {b.low:5.0f}-{b.high:<6.0f} {math.degrees(b.rms['flaperon']):9.3f} "
+                  f"{math.degrees(b.rms['canard']):9.3f} {b.saturated:10.1%}")
+    return summary
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = parser()
+    args = p.parse_args(argv)
+    flights = [f for f in args.flights.split(",") if f]
+    unknown = sorted(set(flights) - {"fixed", "scheduled"})
+    if unknown or not flights:
+        p.error(f"argument --flights: choose from fixed, scheduled, got {args.flights!r}")
+    scenario = _scenario(args, p)
+    if args.child:
+        return _child(scenario, args.child, args.flight)
+    output = Path(args.output)
+    bags = {f: output / f for f in flights}
+    for bag in bags.values():
+        if bag.exists() and not args.overwrite:
+            p.error(f"argument --output: {bag} exists (use --overwrite or another --output)")
+    try:
+        output.mkdir(parents=True, exist_ok=True)
+        probe = output / ".writable"
+        probe.touch()
+        probe.unlink()
+    except OSError as err:
+        p.error(f"argument --output: cannot write to {output}: {err.strerror}")
+    from fsw_bringup_scripts.envelope_figure import draw
+    from fsw_bringup_scripts.envelope_flight import analyse, fixed_gain_boundary, fly
+
+    results = {}
+    for flight, bag in bags.items():
+        if bag.exists():
+            shutil.rmtree(bag)
+        print(f"flying {flight} ({args.processes} process{'es' if args.processes != 'one' else ''}"
+              f") -> {bag}", file=sys.stderr, flush=True)
+        try:
+            wall = fly(scenario, flight, bag, args.processes, _Progress(scenario, flight))
+            results[flight] = analyse(scenario, flight, bag, wall)
+        except (RuntimeError, TimeoutError, ValueError) as err:
+            print(f"fsw-envelope: the {flight} flight failed: {err}", file=sys.stderr)
+            return 1
+    boundary = fixed_gain_boundary(scenario)
+    summary = _report(scenario, results, boundary)
+    figure = output / "envelope.png"
+    draw(scenario, results, figure, boundary.velocity)
+    (output / "summary.json").write_text(json.dumps(summary, indent=2, default=str))
+    print(f"\n  figure {figure}, summary {output / 'summary.json'}")
+    mismatched = [f for f, r in results.items() if not r.replay_error <= REPLAY_TOLERANCE]
+    if mismatched:
+        print(f"fsw-envelope: the graph differs from its replay in {', '.join(mismatched)} "
+              f"(more than {REPLAY_TOLERANCE:g})", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

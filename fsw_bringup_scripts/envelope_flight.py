@@ -1,0 +1,286 @@
+"""The envelope scenario: an accelerating flight through the graph, fixed gains or scheduled.
+
+A ``Scenario`` is the flight both runs share: the plant flies a constant-acceleration ramp
+(``velocity_profile``) in Dryden turbulence from the gust node, with the pilot's stick noise.
+Flight ``fixed``: the SAS keeps one design's gains at ``fixed_ft_s``. Flight ``scheduled``: the
+SAS starts with the schedule's gains at the start speed and the gain scheduler follows
+``/fsw/airspeed`` (pushing past ``threshold_ft_s``). Both use one schedule, synthesized on
+a 100 ft/s grid over the ramp, so the fixed gains are the schedule's at ``fixed_ft_s``.
+
+``fly`` runs one flight in one process (``fsw_bringup_scripts.graph_bag.run_recorded``) or one
+process per node (this package's ``envelope`` module again, one node each, with the recorder
+in the calling process and the plant waiting for it), records it to a bag, and ``analyse``
+reads the bag back: the flight, its replay offline through the SAS's own protocol with the
+recorded law changes (``fsw_sas.scheduled_flight.fly_changes``, the graph's loop sample for
+sample), where it departed, and the linear boundary of the fixed-gain sampled loop
+(``fsw_sas.flutter.case_boundaries``) that departure is compared with.
+
+Units: ft/s and ft/s^2 for speeds and accelerations, s, rad; the gust node's parameters SI.
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, replace
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+from fsw_bringup_scripts.graph import GraphConfig
+from fsw_bringup_scripts.graph_bag import BagSamples, read_samples
+from fsw_plant.model import SURFACES
+from fsw_plant.sampled_plant import SampledPlant
+from fsw_plant.velocity_profile import VelocityProfile
+from fsw_sas.cases import CASES
+from fsw_sas.control_law import ControlLaw
+from fsw_sas.designs import scheduled_law
+from fsw_sas.flutter import Boundary, case_boundaries
+from fsw_sas.schedule import GainSchedule, synthesize_schedule
+from fsw_sas.scheduled_flight import DEFAULT_SETTINGS, Flight, fly_changes
+
+FLIGHTS = ("fixed", "scheduled")
+#: The designs a scenario can fly: the scheduler's weights, by ``fsw_sas.cases.CASES`` name.
+DESIGNS = {
+    "rigid": {"flexible_design": False, "gamma": 0.0, "beta": 1.0},
+    "canard": {"flexible_design": True, "gamma": 0.0, "beta": 1.0},
+    "flaperon": {"flexible_design": True, "gamma": 1.0, "beta": 0.0},
+    "both": {"flexible_design": True, "gamma": 1.0, "beta": 1.0},
+}
+#: Velocity step of the schedule's grid, ft/s.
+GRID_STEP_FT_S = 100.0
+#: Width of the speed bands of the surface RMS, ft/s.
+BAND_FT_S = 300.0
+#: Wall time a flight may take, s (a 60 s ramp flies in well under a minute).
+WALL_TIMEOUT_S = 900.0
+#: Wall time the nodes of a per-node flight get to exit after the plant, s.
+EXIT_TIMEOUT_S = 10.0
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """The flight of both runs (see the module docstring); speeds ft/s, ``acceleration``
+    ft/s^2 (> 0), ``dt`` s, ``seed`` of the Dryden (seed) and stick (seed + 1) noise."""
+
+    design: str = "flaperon"
+    start_ft_s: float = 600.0
+    end_ft_s: float = 2400.0
+    acceleration: float = 30.0
+    fixed_ft_s: float = 1000.0
+    threshold_ft_s: float = 10.0
+    dt: float = 0.001
+    seed: int = 0
+    stick_noise: bool = True
+
+    def __post_init__(self) -> None:
+        if self.design not in DESIGNS:
+            raise ValueError(f"design must be one of {', '.join(DESIGNS)}, got {self.design!r}")
+        low, high = sorted((self.start_ft_s, self.end_ft_s))
+        if not low <= self.fixed_ft_s <= high:
+            raise ValueError(f"the fixed gains' velocity {self.fixed_ft_s:g} ft/s is outside "
+                             f"the ramp {low:g}..{high:g} ft/s")
+
+    @property
+    def profile(self) -> VelocityProfile:
+        return VelocityProfile.ramp(self.start_ft_s, self.end_ft_s, self.acceleration)
+
+    @property
+    def steps(self) -> int:
+        """Steps of the whole ramp."""
+        return round(self.profile.duration / self.dt)
+
+    @property
+    def grid(self) -> np.ndarray:
+        """The schedule's velocities: every GRID_STEP_FT_S over the ramp, ft/s."""
+        low, high = self.profile.bounds
+        first = math.floor(low / GRID_STEP_FT_S) * GRID_STEP_FT_S
+        last = math.ceil(high / GRID_STEP_FT_S) * GRID_STEP_FT_S
+        return np.arange(first, last + GRID_STEP_FT_S / 2, GRID_STEP_FT_S)
+
+    def scheduler_parameters(self) -> dict[str, object]:
+        return {"follow": True, "follow_threshold_ft_s": float(self.threshold_ft_s),
+                "grid_ft_s": [float(v) for v in self.grid], **DESIGNS[self.design]}
+
+    @cached_property
+    def schedule(self) -> GainSchedule:
+        """The schedule the scheduler synthesizes with ``scheduler_parameters``."""
+        weights = DESIGNS[self.design]
+        return synthesize_schedule(self.grid, flexible=weights["flexible_design"],
+                                   gamma=weights["gamma"], beta=weights["beta"])
+
+    def initial_law(self, flight: str) -> tuple[ControlLaw, float]:
+        """The SAS's law at step 0 and the velocity of its gains, ft/s."""
+        velocity = self.fixed_ft_s if flight == "fixed" else self.start_ft_s
+        source = "fixed gains" if flight == "fixed" else "flexible schedule" if DESIGNS[
+            self.design]["flexible_design"] else "rigid schedule"
+        return scheduled_law(self.schedule, velocity, source), velocity
+
+    def nodes(self, flight: str) -> tuple[str, ...]:
+        return ("plant", "sas", "gust") + (("scheduler",) if flight == "scheduled" else ())
+
+    def config(self, flight: str, min_state_subscribers: int = 0) -> GraphConfig:
+        """The graph of ``flight`` (``min_state_subscribers``: observers in other processes the
+        plant waits for, e.g. the recorder of a per-node flight)."""
+        law, velocity = self.initial_law(flight)
+        return GraphConfig(
+            velocity_ft_s=self.start_ft_s, velocity_profile=self.profile.flat(),
+            flexible=True, dt=self.dt, duration=self.steps * self.dt, law=law,
+            law_velocity_ft_s=velocity, min_state_subscribers=min_state_subscribers,
+            lockstep_timeout=5.0,
+            gust_parameters={"gust_type": "dryden", "stick_noise": self.stick_noise,
+                             "seed": self.seed, "dt": self.dt},
+            scheduler_parameters=self.scheduler_parameters() if flight == "scheduled" else {})
+
+    def arguments(self) -> list[str]:
+        """The command-line options of this scenario (``fsw-envelope``'s)."""
+        out = []
+        for name, value in asdict(self).items():
+            option = f"--{name.replace('_ft_s', '').replace('_', '-')}"
+            if isinstance(value, bool):
+                out += [] if value else [f"--no-{option[2:]}"]
+            else:
+                out += [option, str(value)]
+        return out
+
+
+@dataclass(frozen=True)
+class Band:
+    """A speed band [low, high) ft/s of a flight: surface RMS (rad, by SURFACES name) and the
+    fraction of its steps whose command the SAS counted beyond the actuator limits."""
+
+    low: float
+    high: float
+    rms: dict[str, float]
+    saturated: float
+
+
+@dataclass(frozen=True)
+class FlightResult:
+    """One recorded flight read back: the bag's samples, its offline replay, the airspeed of
+    each recorded step (ft/s) and where the plant departed (None: it flew the whole ramp)."""
+
+    flight: str
+    bag: Path
+    samples: BagSamples
+    replay: Flight
+    replay_error: float
+    departure_ft_s: float | None
+    wall_s: float
+
+    def bands(self) -> list[Band]:
+        """The flight per BAND_FT_S speed band: surface RMS and saturated fraction."""
+        v, u, saturated = self.replay.velocity[:len(self.replay.u)], self.replay.u, \
+            self.replay.saturated
+        rows = []
+        low = math.floor(v.min() / BAND_FT_S) * BAND_FT_S
+        while low <= v.max():
+            inside = (v >= low) & (v < low + BAND_FT_S)
+            if inside.any():
+                rows.append(Band(low, low + BAND_FT_S, {
+                    s: float(np.sqrt(np.mean(u[inside, SURFACES.index(s)] ** 2)))
+                    for s in SURFACES}, float(np.mean(saturated[inside]))))
+            low += BAND_FT_S
+        return rows
+
+
+def _run_children(scenario: Scenario, flight: str, bag: Path,
+                  progress: Callable[[float], None] | None) -> None:
+    """One process per node, the recorder here; returns when the plant has exited and the
+    recorder has taken what the others sent."""
+    from fsw_bringup_scripts.record import GRAPH_TOPICS, BagRecorder, open_writer
+    from fsw_plant.contract.runtime import drain_executor, init_context, make_executor
+    from fsw_plant.contract.topics import AIRSPEED
+
+    context = init_context()
+    writer = open_writer(bag)
+    recorder = BagRecorder(writer, expected_topics=GRAPH_TOPICS, context=context)
+    executor = make_executor("single", context)
+    executor.add_node(recorder)
+    children: dict[str, subprocess.Popen] = {}
+    try:
+        for node in scenario.nodes(flight):
+            children[node] = subprocess.Popen(
+                [sys.executable, "-m", "fsw_bringup_scripts.envelope", "--child", node,
+                 "--flight", flight, *scenario.arguments()])
+        deadline = time.monotonic() + WALL_TIMEOUT_S
+        plant = children["plant"]
+        while plant.poll() is None and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.1)
+            if progress is not None:
+                progress(recorder.counts.get(AIRSPEED, 0) * scenario.dt)
+        if plant.poll() is None:
+            raise TimeoutError(f"the {flight} flight did not finish within {WALL_TIMEOUT_S:g} s")
+        drain_executor(executor, 0.25, lambda: sum(recorder.counts.values()))
+    finally:
+        for child in children.values():
+            if child.poll() is None:
+                child.send_signal(signal.SIGTERM)
+        for child in children.values():
+            try:
+                child.wait(timeout=EXIT_TIMEOUT_S)
+            except subprocess.TimeoutExpired:
+                child.kill()
+                child.wait()
+        recorder.stop()
+        executor.shutdown(timeout_sec=1.0)
+        recorder.destroy_node()
+        writer.close()
+        context.try_shutdown()
+    failed = {n: c.returncode for n, c in children.items() if c.returncode not in (0, None)}
+    if failed:
+        raise RuntimeError(f"nodes exited with errors: {failed}")
+
+
+def fly(scenario: Scenario, flight: str, bag: Path, processes: str = "one",
+        progress: Callable[[float], None] | None = None) -> float:
+    """Fly ``flight`` through the graph and record it to the new bag ``bag``; the wall time
+    (s). ``progress`` is called with the sim time flown (s)."""
+    from fsw_bringup_scripts.graph_bag import run_recorded
+
+    start = time.monotonic()
+    if processes == "one":
+        run_recorded(scenario.config(flight), scenario.nodes(flight), bag,
+                     wall_timeout=WALL_TIMEOUT_S, progress=progress)
+    elif processes == "per-node":
+        _run_children(scenario, flight, bag, progress)
+    else:
+        raise ValueError(f"processes must be one or per-node, got {processes!r}")
+    return time.monotonic() - start
+
+
+def analyse(scenario: Scenario, flight: str, bag: Path, wall_s: float = math.nan
+            ) -> FlightResult:
+    """Read a recorded flight back and replay it offline (see the module docstring)."""
+    samples = read_samples(bag)
+    if len(samples.x) == 0 or not samples.law_changes:
+        raise ValueError(f"{bag}: no states or no law changes recorded")
+    # Every sample answered: the gust and command of the last state too, so that a departed
+    # flight's replay flies the step that departed.
+    steps = min(len(samples.gust_ft_s), len(samples.theta_c), scenario.steps)
+    law, velocity = scenario.initial_law(flight)
+    plant = SampledPlant(scenario.start_ft_s, scenario.dt, flexible=True,
+                         profile=scenario.profile)
+    replay = fly_changes(plant, law, velocity, samples.law_changes,
+                         samples.gust_ft_s[:steps], samples.theta_c[:steps],
+                         replace(DEFAULT_SETTINGS, dt=scenario.dt))
+    n = min(len(replay.x), len(samples.x))
+    scale = float(np.max(np.abs(replay.x[:n]), axis=0).max())
+    error = float(np.max(np.abs(samples.x[:n] - replay.x[:n])) / scale)
+    return FlightResult(flight, bag, samples, replay, error,
+                        float(replay.velocity[-1]) if replay.departed else None, wall_s)
+
+
+def fixed_gain_boundary(scenario: Scenario) -> Boundary:
+    """The first instability above ``fixed_ft_s`` of the fixed-gain sampled loop at ``dt``:
+    the flexible plant with the fixed law (its feedthrough compensation for the design model
+    at ``fixed_ft_s``, the mismatch off design included)."""
+    law, _ = scenario.initial_law("fixed")
+    up, _ = case_boundaries(CASES[scenario.design], scenario.fixed_ft_s, dt=scenario.dt,
+                            search=scenario.profile.bounds,
+                            law=(law.G_y[None], law.G_thetac[None], law.feedthrough[None]))
+    return up
