@@ -107,11 +107,12 @@ def _scenario(args: argparse.Namespace, p: argparse.ArgumentParser):
 
 
 def _child(scenario, node: str, flight: str) -> int:
-    """One node of a per-node flight (the plant waits for the recorder of the caller)."""
+    """One node of a per-node flight. The plant waits for its two /fsw/state observers in
+    other processes: the gust node and the caller's recorder."""
     from fsw_bringup_scripts.graph import make_factories
     from fsw_plant.contract.runtime import run
 
-    config = scenario.config(flight, min_state_subscribers=1)
+    config = scenario.config(flight, min_state_subscribers=2)
     return run(make_factories(config, (node,), {}), args=[])
 
 

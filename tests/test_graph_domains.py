@@ -23,6 +23,7 @@ from ros_helpers import child_processes
 from fsw_bringup_scripts.bag_tools import bag_info
 from fsw_bringup_scripts.graph_bag import read_samples
 from fsw_gust.stick import stick_noise
+from fsw_plant.contract.topics import STEP_TOPICS
 from fsw_sas.designs import design_law
 from fsw_sas.offline import sampled_loop
 
@@ -52,8 +53,8 @@ def test_two_graphs_on_two_domains_each_match_their_own_reference(ros_domain, tm
         spans.append((info.start_ns, info.end_ns))
         rec = read_samples(bag)
         expected = np.arange(STEPS + 1, dtype=np.int64) * round(DT * 1e9)
-        for topic, stamps in rec.stamps.items():
-            np.testing.assert_array_equal(stamps, expected, err_msg=f"{domain} {topic}")
+        for topic in STEP_TOPICS:
+            np.testing.assert_array_equal(rec.stamps[topic], expected, err_msg=f"{domain} {topic}")
         theta_c = stick_noise(STEPS + 1, DT, **STICK, seed=seed + 1)
         np.testing.assert_array_equal(rec.theta_c, theta_c)
         ref = sampled_loop(1000.0, True, gains, DT, STEPS, theta_c=theta_c[:STEPS])

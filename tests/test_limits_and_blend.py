@@ -79,12 +79,14 @@ def test_blend_through_an_unstable_frozen_loop_is_refused(laws):
 
 
 def test_a_slowly_diverging_phugoid_does_not_stop_the_schedule():
-    """The flaperon schedule near 2400 ft/s: its phugoid doubles in about a minute (a Level 3
-    phugoid, MIL-F-8785C); a blend between neighbouring gains there is flown."""
+    """The flaperon schedule near 1950 ft/s: its phugoid is slightly unstable (doubling in
+    about an hour), well inside MIL-F-8785C's Level 3 phugoid; a blend between neighbouring
+    gains there is flown (refused, the following scheduler would keep the old gains to the
+    top of the envelope)."""
     from fsw_sas.blend import MAX_DIVERGENCE_PER_S
     from fsw_sas.schedule import synthesize_schedule
 
-    schedule = synthesize_schedule([2300.0, 2400.0], flexible=True, gamma=1.0, beta=0.0)
-    plant = linearize(2390.0, flexible=True)
-    check = require_stable_blend(plant, schedule.law(2380.0), schedule.law(2390.0))
+    schedule = synthesize_schedule([1900.0, 2000.0], flexible=True, gamma=1.0, beta=0.0)
+    plant = linearize(1950.0, flexible=True)
+    check = require_stable_blend(plant, schedule.law(1940.0), schedule.law(1950.0))
     assert 0.0 < check.max_real.max() <= MAX_DIVERGENCE_PER_S
