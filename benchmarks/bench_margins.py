@@ -25,10 +25,11 @@ import control
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from fsw_plant.velocity_profile import VelocityProfile
 from fsw_sas.cases import CASES, case_margins, loop_arrays
 from fsw_sas.flutter import case_boundaries
 from fsw_sas.margins import frequency_grid
-from fsw_sas.saturated import departure_velocity, profile_departure, velocity_ramp
+from fsw_sas.saturated import departure_velocity, profile_departure
 from fsw_sas.structural import FAMILY, trade_family
 
 VELOCITIES = np.linspace(300.0, 2500.0, 1000)
@@ -106,7 +107,7 @@ def main() -> None:
                                         guess=1694.0)),
             ("fsw-envelope profile 600-2400 ft/s at 30 ft/s^2, rigid design",
              lambda: profile_departure(CASES["rigid"], 1000.0,
-                                       velocity_ramp(600.0, 2400.0, 30.0, 1e-3))),
+                                       VelocityProfile.ramp(600.0, 2400.0, 30.0))),
         ]
         for label, fn in rows:
             _row(label, *timings(fn, 1))

@@ -20,6 +20,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from fsw_bringup_scripts.envelope_scenario import Scenario
 from fsw_gust.gusts import DRYDEN_HIGH_ALTITUDE_LENGTH_FT, dryden_vertical
 from fsw_gust.signals import SignalConfig
 from fsw_gust.stick import stick_noise
@@ -52,7 +53,7 @@ from fsw_sas.margins import (
     Margins,
 )
 from fsw_sas.saturated import TOLERANCE_FT_S as DEPARTURE_TOLERANCE_FT_S
-from fsw_sas.saturated import departure_velocity, fixed_law, profile_departure, velocity_ramp
+from fsw_sas.saturated import departure_velocity, profile_departure
 from fsw_sas.structural import (
     CONTINUOUS_CRITERIA,
     CRITERIA,
@@ -84,14 +85,11 @@ LIMITED_HORIZON_S = 5.0
 #: Z_T_dot weights whose scheduled designs (the recommended surfaces) are swept for the
 #: requirement (the recommended weight is added).
 SCHEDULED_WEIGHTS = (0.0, 0.3, 1.0, 3.0)
-#: The fsw-envelope scenario's velocity profile: from, to (ft/s) and acceleration (ft/s^2).
-ENVELOPE_RAMP = (600.0, 2400.0, 30.0)
+#: The fsw-envelope scenario (its defaults), flown offline for the report.
+ENVELOPE = Scenario()
 #: Its disturbances: the gust node's default Dryden turbulence (RMS, m/s; scale length
 #: MIL-HDBK-1797's, the filter at the design velocity) and the paper's stick noise, seeded.
 DRYDEN_SIGMA_M_S = SignalConfig.__dataclass_fields__["dryden_sigma"].default
-ENVELOPE_SEED = 0
-#: The case the graph flies by default (fsw_sas.designs.design_law at 1000 ft/s).
-GRAPH_CASE = "rigid"
 GAINS = {"fixed": paper.DESIGN_VELOCITY, "scheduled": None}
 MODELS = {"continuous": None, "sampled": GRAPH_DT_S}
 
@@ -166,13 +164,13 @@ def _scheduled_damping(case: DesignCase) -> np.ndarray:
 
 def envelope_disturbances(steps: int) -> tuple[np.ndarray, np.ndarray]:
     """(gust ft/s, stick rad/s) per step of the offline fsw-envelope run: Dryden vertical
-    turbulence of DRYDEN_SIGMA_M_S RMS (its filter at the design velocity, seed ENVELOPE_SEED)
-    and the Gauss-Markov stick noise (Table 6's variance, the fitted tau_n, seed + 1), as the
-    gust node makes them by default."""
-    gust = dryden_vertical(steps, GRAPH_DT_S, DRYDEN_SIGMA_M_S / M_PER_FT,
-                           DRYDEN_HIGH_ALTITUDE_LENGTH_FT, paper.DESIGN_VELOCITY, ENVELOPE_SEED)
-    stick = stick_noise(steps, GRAPH_DT_S, variance=paper.STICK_VARIANCE,
-                        tau=load_parameters().stick_time_constant, seed=ENVELOPE_SEED + 1)
+    turbulence of DRYDEN_SIGMA_M_S RMS (its filter at the design velocity, the scenario's
+    seed) and the Gauss-Markov stick noise (Table 6's variance, the fitted tau_n, seed + 1), as
+    the gust node makes them by default."""
+    gust = dryden_vertical(steps, ENVELOPE.dt, DRYDEN_SIGMA_M_S / M_PER_FT,
+                           DRYDEN_HIGH_ALTITUDE_LENGTH_FT, paper.DESIGN_VELOCITY, ENVELOPE.seed)
+    stick = stick_noise(steps, ENVELOPE.dt, variance=paper.STICK_VARIANCE,
+                        tau=load_parameters().stick_time_constant, seed=ENVELOPE.seed + 1)
     return gust, stick
 
 
@@ -225,13 +223,14 @@ def compute(progress: Callable[[str], object] = print) -> dict:
                                            duration=LIMITED_HORIZON_S, guess=guess)
     progress(f"  stability boundaries, rate-limited departures "
              f"({time.perf_counter() - t0:.1f} s)")
-    profile = velocity_ramp(*ENVELOPE_RAMP, GRAPH_DT_S)
-    gust, stick = envelope_disturbances(len(profile))
-    envelope = {lim: profile_departure(CASES[GRAPH_CASE], V, profile, GRAPH_DT_S,
-                                       limits=DEFAULT_LIMITS if lim else None, gust_ft_s=gust,
-                                       theta_c=stick)
+    gust, stick = envelope_disturbances(ENVELOPE.steps)
+    law, _ = ENVELOPE.initial_law("fixed")
+    case = CASES[ENVELOPE.design]
+    envelope = {lim: profile_departure(case, ENVELOPE.fixed_ft_s, ENVELOPE.profile,
+                                       ENVELOPE.dt, limits=DEFAULT_LIMITS if lim else None,
+                                       gust_ft_s=gust, theta_c=stick,
+                                       x0=np.zeros(len(case.plant_states)), law=law)
                 for lim in (True, False)}
-    law = fixed_law(CASES[GRAPH_CASE], V)
     column = SURFACES.index(law.surfaces[0])
     stick_rate = {
         "rms_deg_s": float(np.degrees(abs(law.K_c[0]) * np.sqrt(paper.STICK_VARIANCE * 2.0 / (
@@ -556,18 +555,17 @@ def _boundary_sections(result: dict) -> list[str]:
                      f"{above} | {run.reason.replace('|', '&#124;') if run else '-'} | "
                      f"{format(run.saturated_fraction, '.0%') if run else '-'} |")
     out.append("\n".join(lines) + "\n")
-    start, stop, accel = ENVELOPE_RAMP
+    e = ENVELOPE
     out.append("## Beyond the paper: the graph's fixed-gain departure, offline\n")
     out.append(
-        f"The fsw-envelope scenario's fixed-gain run, flown offline: {CASES[GRAPH_CASE].label} "
-        f"(the graph's default law), gains fixed at {V:g} ft/s, accelerating from {start:g} "
-        f"to {stop:g} ft/s at {accel:g} ft/s^2 from the sharp gust's initial condition, in "
-        f"Dryden turbulence ({DRYDEN_SIGMA_M_S:g} m/s RMS, L = "
-        f"{DRYDEN_HIGH_ALTITUDE_LENGTH_FT:g} ft, seed {ENVELOPE_SEED}) with the stick noise "
-        f"(V = {paper.STICK_VARIANCE:g} (rad/s)^2), the plant re-linearized every 1 ft/s "
-        "(fsw_sas.saturated.profile_departure; the graph's comparison calls it with the "
-        "scenario's own gust and stick sequences). Beside it, the linear boundaries of the "
-        "same sampled loop:\n")
+        f"The fsw-envelope scenario's fixed-gain run, flown offline: {CASES[e.design].label}, "
+        f"gains fixed at {e.fixed_ft_s:g} ft/s, accelerating from trim at {e.start_ft_s:g} "
+        f"to {e.end_ft_s:g} ft/s at {e.acceleration:g} ft/s^2, in Dryden turbulence "
+        f"({DRYDEN_SIGMA_M_S:g} m/s RMS, L = {DRYDEN_HIGH_ALTITUDE_LENGTH_FT:g} ft, seed "
+        f"{e.seed}) with the stick noise (V = {paper.STICK_VARIANCE:g} (rad/s)^2), the plant "
+        "node's frozen-coefficient profile (fsw_sas.saturated.profile_departure). Without "
+        "limits it is the loop `fsw-envelope` flies through the graph, whose bags match it "
+        "exactly. Beside it, the linear boundaries of the same sampled loop:\n")
     lines = ["| actuator limits | departs at ft/s | reason | limit active from ft/s | sampled "
              "linear boundary | first aircraft mode | continuous | departure vs boundary |",
              "|---|---:|---|---:|---:|---:|---:|---|"]
@@ -763,8 +761,9 @@ def document(result: dict) -> dict:
         "feedthrough": result["feed"], "boundaries": boundaries,
         "open_loop": result["open_loop"], "trade": trade,
         "limited_departure_ft_s": {n: v for n, (v, _) in result["limited"].items()},
-        "envelope": {"case": GRAPH_CASE, "ramp_ft_s_ft_s2": ENVELOPE_RAMP,
-                     "dryden_sigma_m_s": DRYDEN_SIGMA_M_S, "seed": ENVELOPE_SEED, **envelope},
+        "envelope": {"case": ENVELOPE.design, "ramp_ft_s_ft_s2": (
+            ENVELOPE.start_ft_s, ENVELOPE.end_ft_s, ENVELOPE.acceleration),
+            "dryden_sigma_m_s": DRYDEN_SIGMA_M_S, "seed": ENVELOPE.seed, **envelope},
         "physics": result["physics"], "stick_rate": result["stick_rate"],
         "recommended": {"surfaces": fam, "z_t_dot_weight": weight,
                         "criteria": criteria(result["recommended"], base),

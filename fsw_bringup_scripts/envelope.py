@@ -91,7 +91,7 @@ def parser() -> argparse.ArgumentParser:
 
 
 def _scenario(args: argparse.Namespace, p: argparse.ArgumentParser):
-    from fsw_bringup_scripts.envelope_flight import Scenario
+    from fsw_bringup_scripts.envelope_scenario import Scenario
 
     if args.start == args.end:
         p.error("argument --end: must differ from --start")

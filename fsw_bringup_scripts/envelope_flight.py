@@ -1,11 +1,4 @@
-"""The envelope scenario: an accelerating flight through the graph, fixed gains or scheduled.
-
-A ``Scenario`` is the flight both runs share: the plant flies a constant-acceleration ramp
-(``velocity_profile``) in Dryden turbulence from the gust node, with the pilot's stick noise.
-Flight ``fixed``: the SAS keeps one design's gains at ``fixed_ft_s``. Flight ``scheduled``: the
-SAS starts with the schedule's gains at the start speed and the gain scheduler follows
-``/fsw/airspeed`` (pushing past ``threshold_ft_s``). Both use one schedule, synthesized on
-a 100 ft/s grid over the ramp, so the fixed gains are the schedule's at ``fixed_ft_s``.
+"""The envelope scenario through the graph (``fsw_bringup_scripts.envelope_scenario``).
 
 ``fly`` runs one flight in one process (``fsw_bringup_scripts.graph_bag.run_recorded``) or one
 process per node (this package's ``envelope`` module again, one node each, with the recorder
@@ -26,126 +19,25 @@ import subprocess
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, replace
-from functools import cached_property
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
-from fsw_bringup_scripts.graph import GraphConfig
+from fsw_bringup_scripts.envelope_scenario import Scenario
 from fsw_bringup_scripts.graph_bag import BagSamples, read_samples
 from fsw_plant.model import SURFACES
 from fsw_plant.sampled_plant import SampledPlant
-from fsw_plant.velocity_profile import VelocityProfile
 from fsw_sas.cases import CASES
-from fsw_sas.control_law import ControlLaw
-from fsw_sas.designs import scheduled_law
 from fsw_sas.flutter import Boundary, case_boundaries
-from fsw_sas.schedule import GainSchedule, synthesize_schedule
 from fsw_sas.scheduled_flight import DEFAULT_SETTINGS, Flight, fly_changes
 
-FLIGHTS = ("fixed", "scheduled")
-#: The designs a scenario can fly: the scheduler's weights, by ``fsw_sas.cases.CASES`` name.
-DESIGNS = {
-    "rigid": {"flexible_design": False, "gamma": 0.0, "beta": 1.0},
-    "canard": {"flexible_design": True, "gamma": 0.0, "beta": 1.0},
-    "flaperon": {"flexible_design": True, "gamma": 1.0, "beta": 0.0},
-    "both": {"flexible_design": True, "gamma": 1.0, "beta": 1.0},
-}
-#: Velocity step of the schedule's grid, ft/s.
-GRID_STEP_FT_S = 100.0
 #: Width of the speed bands of the surface RMS, ft/s.
 BAND_FT_S = 300.0
 #: Wall time a flight may take, s (a 60 s ramp flies in well under a minute).
 WALL_TIMEOUT_S = 900.0
 #: Wall time the nodes of a per-node flight get to exit after the plant, s.
 EXIT_TIMEOUT_S = 10.0
-
-
-@dataclass(frozen=True)
-class Scenario:
-    """The flight of both runs (see the module docstring); speeds ft/s, ``acceleration``
-    ft/s^2 (> 0), ``dt`` s, ``seed`` of the Dryden (seed) and stick (seed + 1) noise."""
-
-    design: str = "flaperon"
-    start_ft_s: float = 600.0
-    end_ft_s: float = 2400.0
-    acceleration: float = 30.0
-    fixed_ft_s: float = 1000.0
-    threshold_ft_s: float = 10.0
-    dt: float = 0.001
-    seed: int = 0
-    stick_noise: bool = True
-
-    def __post_init__(self) -> None:
-        if self.design not in DESIGNS:
-            raise ValueError(f"design must be one of {', '.join(DESIGNS)}, got {self.design!r}")
-        low, high = sorted((self.start_ft_s, self.end_ft_s))
-        if not low <= self.fixed_ft_s <= high:
-            raise ValueError(f"the fixed gains' velocity {self.fixed_ft_s:g} ft/s is outside "
-                             f"the ramp {low:g}..{high:g} ft/s")
-
-    @property
-    def profile(self) -> VelocityProfile:
-        return VelocityProfile.ramp(self.start_ft_s, self.end_ft_s, self.acceleration)
-
-    @property
-    def steps(self) -> int:
-        """Steps of the whole ramp."""
-        return round(self.profile.duration / self.dt)
-
-    @property
-    def grid(self) -> np.ndarray:
-        """The schedule's velocities: every GRID_STEP_FT_S over the ramp, ft/s."""
-        low, high = self.profile.bounds
-        first = math.floor(low / GRID_STEP_FT_S) * GRID_STEP_FT_S
-        last = math.ceil(high / GRID_STEP_FT_S) * GRID_STEP_FT_S
-        return np.arange(first, last + GRID_STEP_FT_S / 2, GRID_STEP_FT_S)
-
-    def scheduler_parameters(self) -> dict[str, object]:
-        return {"follow": True, "follow_threshold_ft_s": float(self.threshold_ft_s),
-                "grid_ft_s": [float(v) for v in self.grid], **DESIGNS[self.design]}
-
-    @cached_property
-    def schedule(self) -> GainSchedule:
-        """The schedule the scheduler synthesizes with ``scheduler_parameters``."""
-        weights = DESIGNS[self.design]
-        return synthesize_schedule(self.grid, flexible=weights["flexible_design"],
-                                   gamma=weights["gamma"], beta=weights["beta"])
-
-    def initial_law(self, flight: str) -> tuple[ControlLaw, float]:
-        """The SAS's law at step 0 and the velocity of its gains, ft/s."""
-        velocity = self.fixed_ft_s if flight == "fixed" else self.start_ft_s
-        source = "fixed gains" if flight == "fixed" else "flexible schedule" if DESIGNS[
-            self.design]["flexible_design"] else "rigid schedule"
-        return scheduled_law(self.schedule, velocity, source), velocity
-
-    def nodes(self, flight: str) -> tuple[str, ...]:
-        return ("plant", "sas", "gust") + (("scheduler",) if flight == "scheduled" else ())
-
-    def config(self, flight: str, min_state_subscribers: int = 0) -> GraphConfig:
-        """The graph of ``flight`` (``min_state_subscribers``: observers in other processes the
-        plant waits for, e.g. the recorder of a per-node flight)."""
-        law, velocity = self.initial_law(flight)
-        return GraphConfig(
-            velocity_ft_s=self.start_ft_s, velocity_profile=self.profile.flat(),
-            flexible=True, dt=self.dt, duration=self.steps * self.dt, law=law,
-            law_velocity_ft_s=velocity, min_state_subscribers=min_state_subscribers,
-            lockstep_timeout=5.0,
-            gust_parameters={"gust_type": "dryden", "stick_noise": self.stick_noise,
-                             "seed": self.seed, "dt": self.dt},
-            scheduler_parameters=self.scheduler_parameters() if flight == "scheduled" else {})
-
-    def arguments(self) -> list[str]:
-        """The command-line options of this scenario (``fsw-envelope``'s)."""
-        out = []
-        for name, value in asdict(self).items():
-            option = f"--{name.replace('_ft_s', '').replace('_', '-')}"
-            if isinstance(value, bool):
-                out += [] if value else [f"--no-{option[2:]}"]
-            else:
-                out += [option, str(value)]
-        return out
 
 
 @dataclass(frozen=True)

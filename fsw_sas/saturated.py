@@ -13,10 +13,10 @@ SAS node's ControlLaw) with the plant's actuator limits and departure bounds
 - ``frozen_run``: one velocity, from the sharp gust's initial condition alpha(0) =
   SHARP_GUST_FT_S / V; ``departure_velocity`` finds the lowest velocity at which it departs
   within a horizon.
-- ``profile_departure``: along a velocity profile (the airspeed at every step), the plant
-  re-linearized with frozen coefficients as the speed moves, with given gust and stick
-  sequences: the velocity at which the loop departs, beside the linear boundaries of the same
-  sampled loop (fsw_sas.flutter) it is to be compared with.
+- ``profile_departure``: along a velocity profile (fsw_plant.velocity_profile, flown by the
+  plant node's own frozen-coefficient ``SampledPlant``), with given gust and stick sequences:
+  the velocity at which the loop departs, beside the linear boundaries of the same sampled
+  loop (fsw_sas.flutter) it is to be compared with.
 
 Both are nonlinear results: they depend on the disturbance, the horizon or the acceleration.
 Velocities ft/s, times s, surfaces rad, gust ft/s (positive up), theta_c rad/s.
@@ -33,6 +33,7 @@ from fsw_plant.actuators import DEFAULT_LIMITS, ActuatorLimits
 from fsw_plant.envelope import DepartureBounds
 from fsw_plant.paper import SHARP_GUST_FT_S
 from fsw_plant.sampled_plant import SampledPlant
+from fsw_plant.velocity_profile import VelocityProfile
 from fsw_sas.cases import DesignCase, law_arrays
 from fsw_sas.control_law import ControlLaw
 from fsw_sas.flutter import Boundary, Roots, aircraft_roots, case_roots, stability_changes
@@ -42,8 +43,8 @@ from fsw_sas.offline import SampledResponse, fly
 TOLERANCE_FT_S = 4.0
 #: First step of the bracket search from a guess, as a fraction of the guess (doubling).
 GUESS_STEP = 0.01
-#: ``profile_departure`` re-linearizes the plant when the speed has moved this much, ft/s.
-RELINEARIZE_FT_S = 1.0
+#: Speed change over which ``profile_departure`` tells whether a limit stayed active, ft/s.
+SATURATION_WINDOW_FT_S = 1.0
 
 
 def fixed_law(case: DesignCase, design_velocity: float) -> ControlLaw:
@@ -135,17 +136,6 @@ def departure_velocity(case: DesignCase, design_velocity: float, start: float, s
     return hi, run(hi)
 
 
-def velocity_ramp(start: float, stop: float, acceleration: float, dt: float) -> np.ndarray:
-    """Airspeed at every step t_k = k dt of a constant-acceleration profile from ``start`` to
-    ``stop`` ft/s at ``acceleration`` ft/s^2 (> 0; the sign follows stop - start), ending on
-    the first step at ``stop``."""
-    if not acceleration > 0.0:
-        raise ValueError(f"acceleration must be > 0 ft/s^2, got {acceleration!r}")
-    steps = int(np.ceil(abs(stop - start) / (acceleration * dt))) + 1
-    v = start + np.sign(stop - start) * acceleration * dt * np.arange(steps)
-    return np.clip(v, min(start, stop), max(start, stop))
-
-
 @dataclass(frozen=True)
 class ProfileDeparture:
     """What ``profile_departure`` found.
@@ -153,15 +143,16 @@ class ProfileDeparture:
     ``velocity`` (ft/s) and ``time`` (s) of the step whose next state would have left the
     departure bounds, with ``reason`` (all None if the loop flew the whole profile);
     ``saturation_velocity``: the airspeed from which a surface limit is active in every
-    re-linearization interval to the end of the run (the rate limit holding the Nyquist mode;
-    None if the last interval flew clear); ``limited_fraction``: of the steps flown.
+    SATURATION_WINDOW_FT_S of speed to the end of the run (the rate limit holding the Nyquist
+    mode; None if the last window flew clear); ``limited_fraction``: of the steps flown.
 
-    The linear boundaries of the same sampled loop with the same gains, from the profile's
-    first airspeed in its direction (fsw_sas.flutter; the first airspeed itself if the loop is
-    unstable there): ``linear_boundary`` the first root of any kind to go unstable (for these
-    designs the feedthrough (Nyquist) mode, which the rate limit holds), ``aircraft_boundary``
-    the first aircraft mode (the Nyquist roots left out), ``continuous_boundary`` that of the
-    continuous loop (Eqs. 9/12). ``run``: the histories flown (fsw_sas.offline.SampledResponse),
+    The linear boundaries of the same sampled loop with the same gains, in the profile's
+    direction from the gains' design velocity if the profile passes it, else from its first
+    airspeed (fsw_sas.flutter; the starting airspeed itself if the loop is unstable there):
+    ``linear_boundary`` the first root of any kind to go unstable (for these designs the
+    feedthrough (Nyquist) mode, which the rate limit holds), ``aircraft_boundary`` the first
+    aircraft mode (the Nyquist roots left out), ``continuous_boundary`` that of the continuous
+    loop (Eqs. 9/12). ``run``: the histories flown (fsw_sas.offline.SampledResponse),
     ``velocities``: the airspeed of each of its steps.
     """
 
@@ -195,53 +186,47 @@ def _first_unstable(roots: Roots, states: tuple[str, ...], start: float, directi
     return Boundary(start, direction, None)
 
 
-def profile_departure(case: DesignCase, design_velocity: float, velocities: np.ndarray,
-                      dt: float = 1e-3, *, limits: ActuatorLimits | None = DEFAULT_LIMITS,
+def profile_departure(case: DesignCase, design_velocity: float, profile: VelocityProfile,
+                      dt: float = 1e-3, *, steps: int | None = None,
+                      limits: ActuatorLimits | None = DEFAULT_LIMITS,
                       bounds: DepartureBounds | None = None, gust_ft_s: np.ndarray | None = None,
                       theta_c: np.ndarray | None = None, x0: np.ndarray | None = None,
-                      relinearize_ft_s: float = RELINEARIZE_FT_S,
                       law: ControlLaw | None = None) -> ProfileDeparture:
-    """Fly ``case`` with gains fixed at ``design_velocity`` ft/s along a velocity profile and
-    say where it departs, beside the linear boundaries (see ProfileDeparture).
+    """Fly ``case`` with gains fixed at ``design_velocity`` ft/s along ``profile`` and say
+    where it departs, beside the linear boundaries (see ProfileDeparture).
 
-    ``velocities``: airspeed (ft/s) at every step t_k = k dt (N steps; e.g. velocity_ramp).
-    ``gust_ft_s`` and ``theta_c``: gust (ft/s) and stick (rad/s) per step (None: zero);
-    ``x0``: initial state (None: the sharp gust's, alpha = SHARP_GUST_FT_S / V_0). ``limits``:
-    the plant's actuator limits (None: none), ``bounds`` its departure bounds (None: defaults).
-    ``law``: another law to fly instead of the case's fixed one (same surfaces and outputs).
-
-    Frozen coefficients: the plant (fsw_plant.sampled_plant.SampledPlant) starts linearized at
-    V_0 and is re-linearized (SampledPlant.relinearize, the state and the held inputs kept) at
-    V_k before step k whenever |V_k - V| >= ``relinearize_ft_s`` for the velocity V it was last
-    linearized at (0: at every change); between re-linearizations the steps are
-    fsw_sas.offline.fly's, so the loop is the graph's step for step.
+    ``steps``: how many (default: the profile's duration over ``dt``). ``gust_ft_s`` and
+    ``theta_c``: gust (ft/s) and stick (rad/s) per step (None: zero); ``x0``: initial state
+    (None: the sharp gust's, alpha = SHARP_GUST_FT_S / V_0). ``limits``: the plant's actuator
+    limits (None: none), ``bounds`` its departure bounds (None: defaults). ``law``: another law
+    to fly instead of the case's fixed one (same surfaces and outputs). The plant is the plant
+    node's ``SampledPlant`` with the profile and the steps fsw_sas.offline.fly's, so the loop
+    is the graph's step for step.
     """
-    v = np.asarray(velocities, dtype=float)
-    N = len(v)
-    if N == 0 or not np.all(np.isfinite(v)):
-        raise ValueError("velocities must be a non-empty array of finite airspeeds (ft/s)")
+    N = round(profile.duration / dt) if steps is None else steps
+    if N < 1:
+        raise ValueError(f"a profile run needs at least one step, got {N}")
     gust = np.zeros(N) if gust_ft_s is None else np.asarray(gust_ft_s, dtype=float)
     stick = np.zeros(N) if theta_c is None else np.asarray(theta_c, dtype=float)
     if gust.shape != (N,) or stick.shape != (N,):
         raise ValueError(f"gust_ft_s and theta_c need one value per step ({N})")
     law = law or fixed_law(case, design_velocity)
+    v = np.array([profile.velocity(k * dt) for k in range(N)])
     plant = SampledPlant(float(v[0]), dt, flexible=case.plant_flexible, limits=limits,
-                         bounds=bounds)
+                         bounds=bounds, profile=profile)
     plant.x = sharp_gust_state(plant, float(v[0])) if x0 is None \
         else np.asarray(x0, dtype=float).copy()
-    # Segments of steps flown at one linearization.
+    # Windows of SATURATION_WINDOW_FT_S of speed, flown one after the other.
     starts = [0]
     anchor = v[0]
     for k in range(1, N):
-        if abs(v[k] - anchor) >= relinearize_ft_s and v[k] != anchor:
+        if abs(v[k] - anchor) >= SATURATION_WINDOW_FT_S:
             starts.append(k)
             anchor = v[k]
     starts.append(N)
     xs, ys, us, limited, saturation = [plant.x], [], [], 0, None
     departed = ""
     for a, b in itertools.pairwise(starts):
-        if a > 0:
-            plant.relinearize(float(v[a]))
         seg = fly(plant, law, gust[a:b], stick[a:b])
         xs.extend(seg.x[1:])
         ys.extend(seg.y)
@@ -262,7 +247,10 @@ def profile_departure(case: DesignCase, design_velocity: float, velocities: np.n
     states = case.plant_states
     gains = (law.G_y[None], law.G_thetac[None], law.feedthrough[None])
     sampled = case_roots(case, design_velocity, dt, gains)
-    boundaries = [_first_unstable(roots, states, float(v[0]), direction, step, search)
+    # From the fixed gains' velocity when the profile flies through it (below it the loop may
+    # be unstable already, e.g. a slow phugoid), else from the profile's first airspeed.
+    start = design_velocity if search[0] <= design_velocity <= search[1] else float(v[0])
+    boundaries = [_first_unstable(roots, states, start, direction, step, search)
                   for roots, step in ((sampled, dt), (aircraft_roots(sampled), dt),
                                       (case_roots(case, design_velocity, None, gains), None))]
     at = flown - 1

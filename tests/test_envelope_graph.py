@@ -16,7 +16,8 @@ import pytest
 
 pytest.importorskip("rclpy")
 
-from fsw_bringup_scripts.envelope_flight import Scenario, analyse, fly
+from fsw_bringup_scripts.envelope_flight import analyse, fly
+from fsw_bringup_scripts.envelope_scenario import Scenario
 
 #: 900 -> 1300 ft/s in 2 s: the schedule is pushed about 40 times.
 SHORT = Scenario(start_ft_s=900.0, end_ft_s=1300.0, acceleration=200.0)

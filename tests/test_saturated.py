@@ -9,6 +9,7 @@ import pytest
 from fsw_plant.actuators import DEFAULT_LIMITS
 from fsw_plant.paper import DESIGN_VELOCITY
 from fsw_plant.sampled_plant import SampledPlant
+from fsw_plant.velocity_profile import VelocityProfile
 from fsw_sas.cases import CASES
 from fsw_sas.offline import fly
 from fsw_sas.saturated import (
@@ -17,46 +18,41 @@ from fsw_sas.saturated import (
     fixed_law,
     profile_departure,
     sharp_gust_state,
-    velocity_ramp,
 )
 
 CASE = CASES["rigid"]
 
 
-def test_a_constant_profile_is_the_frozen_loop_bit_for_bit():
-    v = np.full(800, 1500.0)
+def test_a_constant_profile_is_the_frozen_loop():
     rng = np.random.default_rng(1)
     gust, stick = rng.normal(size=800), 0.01 * rng.normal(size=800)
-    r = profile_departure(CASE, DESIGN_VELOCITY, v, gust_ft_s=gust, theta_c=stick)
+    r = profile_departure(CASE, DESIGN_VELOCITY, VelocityProfile((0.0,), (1500.0,)), steps=800,
+                          gust_ft_s=gust, theta_c=stick)
     plant = SampledPlant(1500.0, 1e-3, flexible=True, limits=DEFAULT_LIMITS)
     plant.x = sharp_gust_state(plant, 1500.0)
     ref = fly(plant, fixed_law(CASE, DESIGN_VELOCITY), gust, stick)
-    assert np.array_equal(r.run.x, ref.x) and np.array_equal(r.run.u, ref.u)
+    # The profile's model comes from the batch linearization, the fixed plant's from the single
+    # one: the same model to rounding.
+    np.testing.assert_allclose(r.run.x, ref.x, rtol=0.0, atol=1e-12 * np.abs(ref.x).max())
     assert r.run.limited_steps == ref.limited_steps
 
 
-def test_the_profile_is_the_graphs_step_relinearized_at_every_change():
-    v = velocity_ramp(1400.0, 1410.0, 50.0, 1e-3)
-    gust = np.sin(np.arange(len(v)) * 0.05)
-    r = profile_departure(CASE, DESIGN_VELOCITY, v, gust_ft_s=gust, relinearize_ft_s=0.0)
-    law = fixed_law(CASE, DESIGN_VELOCITY)
-    plant = SampledPlant(float(v[0]), 1e-3, flexible=True, limits=DEFAULT_LIMITS)
-    plant.x = sharp_gust_state(plant, float(v[0]))
-    rows = [plant.outputs.index(y) for y in law.measurements]
-    xs = [plant.x]
-    for k, vk in enumerate(v):
-        if vk != plant.velocity_ft_s:
-            plant.relinearize(float(vk))
-        surfaces = plant.held_surfaces()
-        surfaces[1] = law.command(plant.measure()[rows], surfaces[[1]], 0.0)[0]
-        assert plant.step(surfaces, float(gust[k])).departed == ""
-        xs.append(plant.x)
-    np.testing.assert_allclose(r.run.x, np.array(xs), rtol=0.0, atol=1e-15)
-    assert len(r.velocities) == len(v) and not r.departed
+def test_the_profile_run_is_the_plant_nodes_profile_step_for_step():
+    profile = VelocityProfile.ramp(1400.0, 1410.0, 50.0)
+    steps = round(profile.duration / 1e-3)
+    gust = np.sin(np.arange(steps) * 0.05)
+    r = profile_departure(CASE, DESIGN_VELOCITY, profile, gust_ft_s=gust)
+    plant = SampledPlant(1400.0, 1e-3, flexible=True, limits=DEFAULT_LIMITS, profile=profile)
+    plant.x = sharp_gust_state(plant, 1400.0)
+    ref = fly(plant, fixed_law(CASE, DESIGN_VELOCITY), gust, np.zeros(steps))
+    np.testing.assert_array_equal(r.run.x, ref.x)
+    np.testing.assert_array_equal(r.velocities, [profile.velocity(k * 1e-3)
+                                                 for k in range(steps)])
+    assert not r.departed
 
 
 def test_without_limits_the_accelerating_loop_departs_just_past_the_linear_boundary():
-    r = profile_departure(CASE, DESIGN_VELOCITY, velocity_ramp(1300.0, 1700.0, 30.0, 1e-3),
+    r = profile_departure(CASE, DESIGN_VELOCITY, VelocityProfile.ramp(1300.0, 1700.0, 30.0),
                           limits=None)
     boundary = r.linear_boundary
     assert boundary.mode == "feedthrough (Nyquist)"
@@ -68,7 +64,7 @@ def test_without_limits_the_accelerating_loop_departs_just_past_the_linear_bound
 
 def test_with_the_rate_limit_it_departs_past_the_aircraft_mode_and_later_when_faster():
     runs = {a: profile_departure(CASE, DESIGN_VELOCITY,
-                                 velocity_ramp(1600.0, 2000.0, a, 1e-3)) for a in (10.0, 30.0)}
+                                 VelocityProfile.ramp(1600.0, 2000.0, a)) for a in (10.0, 30.0)}
     for r in runs.values():
         # Starting above the Nyquist boundary the loop is unstable from the first step, the
         # rate limit holds that mode all along, and the loop departs past the aircraft mode
@@ -89,9 +85,8 @@ def test_departure_from_a_guess_brackets_the_same_velocity_as_the_grid():
 
 
 def test_bad_profiles_are_refused():
-    with pytest.raises(ValueError, match="non-empty"):
-        profile_departure(CASE, DESIGN_VELOCITY, np.array([]))
+    flat = VelocityProfile((0.0,), (1000.0,))
+    with pytest.raises(ValueError, match="at least one step"):
+        profile_departure(CASE, DESIGN_VELOCITY, flat)
     with pytest.raises(ValueError, match="one value per step"):
-        profile_departure(CASE, DESIGN_VELOCITY, np.full(10, 1000.0), gust_ft_s=np.zeros(9))
-    with pytest.raises(ValueError, match="acceleration"):
-        velocity_ramp(600.0, 2400.0, 0.0, 1e-3)
+        profile_departure(CASE, DESIGN_VELOCITY, flat, steps=10, gust_ft_s=np.zeros(9))
