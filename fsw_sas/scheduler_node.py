@@ -54,6 +54,7 @@ from fsw_plant.contract.wire import VectorReader, WireError
 from fsw_plant.model import VELOCITY_RANGE
 from fsw_plant.parameters import load_parameters
 from fsw_sas.designs import scheduled_law
+from fsw_sas.follow import FollowRule
 from fsw_sas.schedule import GainSchedule, synthesize_schedule
 from fsw_sas.synthesis import SynthesisError
 
@@ -130,12 +131,7 @@ class GainSchedulerNode(Node):
         self._helper_executor = make_executor("single", self.context)
         self._helper_executor.add_node(self._helper)
         self.create_service(Trigger, f"/{name}/{topics.RELOAD_SERVICE}", self._on_reload)
-        self.heard_ft_s: float | None = None
-        self.pushed_ft_s: float | None = None
-        self.pushes = self.failed_pushes = 0
-        self.last_failure = ""
-        self._in_flight = False
-        self._threshold = float(self.get_parameter("follow_threshold_ft_s").value)
+        self.follow = FollowRule(float(self.get_parameter("follow_threshold_ft_s").value))
         self._push_clients: dict[str, object] = {}
         self._airspeed_reader = VectorReader(6)
         self._pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS,
@@ -170,7 +166,7 @@ class GainSchedulerNode(Node):
     def _changed(self, parameters: list[Parameter]) -> None:
         if any(p.name in WEIGHTS for p in parameters):
             self._stale = True
-        self._threshold = float(self.get_parameter("follow_threshold_ft_s").value)
+        self.follow.threshold_ft_s = float(self.get_parameter("follow_threshold_ft_s").value)
 
     def _current_schedule(self) -> GainSchedule:
         """The schedule, synthesized again first if the weights changed (errors raised)."""
@@ -197,9 +193,9 @@ class GainSchedulerNode(Node):
     def _velocity(self) -> float:
         if not self.get_parameter("follow").value:
             return float(self.get_parameter("velocity_ft_s").value)
-        if self.heard_ft_s is None:
+        if self.follow.heard_ft_s is None:
             raise ValueError(f"follow: no {topics.AIRSPEED} sample heard yet")
-        return self.heard_ft_s
+        return self.follow.heard_ft_s
 
     def _gains(self, velocity: float) -> tuple[list[Parameter], str]:
         """The SAS parameters of the schedule's law at ``velocity`` ft/s, and its description
@@ -230,65 +226,64 @@ class GainSchedulerNode(Node):
         # The airspeed travels in m/s: back in ft/s it may be one rounding off the plant's
         # (900 -> 899.9999999999999, off a schedule starting at 900); a micro-ft/s is far
         # below any airspeed that matters.
-        self.heard_ft_s = round(airspeed_from_si(sample.values[0]), 6)
-        self._follow()
+        self._follow_push(self.follow.hear(round(airspeed_from_si(sample.values[0]), 6)))
 
-    def _follow(self) -> None:
-        """Push the gains at the last airspeed heard if it moved past the threshold."""
-        heard = self.heard_ft_s
-        if self._in_flight or heard is None or (
-                self.pushed_ft_s is not None and abs(heard - self.pushed_ft_s) <= self._threshold):
-            return
-        self.pushed_ft_s = heard
-        try:
-            parameters, description = self._gains(heard)
-        except (ValueError, SynthesisError, np.linalg.LinAlgError) as err:
-            return self._pushed(heard, False, str(err))
-        sas = self.get_parameter("sas_node").value
-        if sas in self._local:
-            result = self._local[sas].set_parameters_atomically(parameters)
-            return self._pushed(heard, result.successful, result.reason or description)
-        client = self._push_clients.get(sas)
-        if client is None:
-            client = self._push_clients[sas] = self.create_client(
-                SetParametersAtomically, f"/{sas}/set_parameters_atomically")
-        if not client.service_is_ready():
-            self.pushed_ft_s = None          # try again at the next airspeed sample
+    def _follow_push(self, velocity: float | None) -> None:
+        """Push the schedule's gains at ``velocity`` (None: nothing due), locally at once or
+        to the SAS's parameter service without waiting."""
+        while velocity is not None:
+            try:
+                parameters, description = self._gains(velocity)
+            except (ValueError, SynthesisError, np.linalg.LinAlgError) as err:
+                velocity = self._answered(velocity, False, str(err))
+                continue
+            sas = self.get_parameter("sas_node").value
+            if sas in self._local:
+                result = self._local[sas].set_parameters_atomically(parameters)
+                velocity = self._answered(velocity, result.successful,
+                                          result.reason or description)
+                continue
+            client = self._push_clients.get(sas)
+            if client is None:
+                client = self._push_clients[sas] = self.create_client(
+                    SetParametersAtomically, f"/{sas}/set_parameters_atomically")
+            if not client.service_is_ready():
+                return self.follow.not_started()
+            self.follow.started()
+            future = client.call_async(SetParametersAtomically.Request(
+                parameters=[p.to_parameter_msg() for p in parameters]))
+            future.add_done_callback(
+                lambda f, v=velocity, d=description: self._on_push_answer(f, v, d))
             return None
-        self._in_flight = True
-        future = client.call_async(SetParametersAtomically.Request(
-            parameters=[p.to_parameter_msg() for p in parameters]))
-        future.add_done_callback(lambda f: self._answered(f, heard, description))
         return None
 
-    def _answered(self, future, velocity: float, description: str) -> None:
-        self._in_flight = False
-        result = future.result()
-        if result is None:
-            self._pushed(velocity, False, "no answer from the SAS")
+    def _on_push_answer(self, future, velocity: float, description: str) -> None:
+        reply = future.result()
+        if reply is None:
+            next_velocity = self._answered(velocity, False, "no answer from the SAS")
         else:
-            self._pushed(velocity, result.result.successful,
-                         result.result.reason or description)
-        self._follow()
+            next_velocity = self._answered(velocity, reply.result.successful,
+                                           reply.result.reason or description)
+        self._follow_push(next_velocity)
 
-    def _pushed(self, velocity: float, ok: bool, text: str) -> None:
-        if ok:
-            self.pushes += 1
-            if self.pushes == 1:
-                self.get_logger().info(f"following {topics.AIRSPEED}: pushed {text}")
-            return
-        self.failed_pushes += 1
-        self.last_failure = f"at {velocity:g} ft/s: {text}"
-        self.get_logger().error(f"push failed {self.last_failure}", throttle_duration_sec=1.0)
+    def _answered(self, velocity: float, ok: bool, text: str) -> float | None:
+        next_velocity = self.follow.answered(velocity, ok, text)
+        if not ok:
+            self.get_logger().error(f"push failed {self.follow.last_failure}",
+                                    throttle_duration_sec=1.0)
+        elif self.follow.pushes == 1:
+            self.get_logger().info(f"following {topics.AIRSPEED}: pushed {text}")
+        return next_velocity
 
     def _publish_diagnostics(self) -> None:
-        level = "error" if self.failed_pushes else "ok"
-        message = (f"last push failed {self.last_failure}" if self.failed_pushes
+        rule = self.follow
+        level = "error" if rule.failures else "ok"
+        message = (f"last push failed {rule.last_failure}" if rule.failures
                    else f"schedule: {self.source}")
         self._pub_diag.publish(diagnostic_array(self, level, message, {
-            "follow": self.get_parameter("follow").value, "pushes": self.pushes,
-            "failed_pushes": self.failed_pushes, "heard_ft_s": self.heard_ft_s,
-            "pushed_ft_s": self.pushed_ft_s}))
+            "follow": self.get_parameter("follow").value, "pushes": rule.pushes,
+            "failed_pushes": rule.failures, "heard_ft_s": rule.heard_ft_s,
+            "pushed_ft_s": rule.pushed_ft_s}))
 
     # -- on request ------------------------------------------------------------------------
     def _on_reload(self, _request: Trigger.Request, response: Trigger.Response):

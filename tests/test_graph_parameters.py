@@ -62,11 +62,11 @@ def test_the_scheduler_follows_the_airspeed_past_its_threshold(ros_context):
         msg = TwistStamped()
         msg.twist.linear.x = airspeed_to_si(v_ft_s)
         deadline = time.monotonic() + 10.0
-        while time.monotonic() < deadline and scheduler.heard_ft_s != pytest.approx(v_ft_s):
+        while time.monotonic() < deadline and scheduler.follow.heard_ft_s != pytest.approx(v_ft_s):
             pub.publish(msg)
             executor.spin_once(timeout_sec=0.05)
-        assert scheduler.heard_ft_s == pytest.approx(v_ft_s, rel=1e-12)
-        assert scheduler.pushes == pushes
+        assert scheduler.follow.heard_ft_s == pytest.approx(v_ft_s, rel=1e-12)
+        assert scheduler.follow.pushes == pushes
 
     try:
         reply = scheduler._on_reload(Trigger.Request(), Trigger.Response())
