@@ -98,12 +98,19 @@ def _scenario(args: argparse.Namespace, p: argparse.ArgumentParser):
     if not 1e-5 <= args.dt <= 0.1:
         p.error(f"argument --dt: must lie in 1e-05..0.1 s, got {args.dt:g}")
     try:
-        return Scenario(design=args.design, start_ft_s=args.start, end_ft_s=args.end,
-                        acceleration=args.acceleration, fixed_ft_s=args.fixed,
-                        threshold_ft_s=args.threshold, dt=args.dt, seed=args.seed,
-                        stick_noise=args.stick_noise)
+        scenario = Scenario(design=args.design, start_ft_s=args.start, end_ft_s=args.end,
+                            acceleration=args.acceleration, fixed_ft_s=args.fixed,
+                            threshold_ft_s=args.threshold, dt=args.dt, seed=args.seed,
+                            stick_noise=args.stick_noise)
     except ValueError as err:
         p.error(f"argument --fixed: {err}")
+    from fsw_plant.plant_params import SPECS
+
+    duration = next(spec for spec in SPECS if spec.name == "duration")
+    reason = duration.problem(scenario.steps * scenario.dt)
+    if reason:
+        p.error(f"argument --acceleration: the ramp is too long for the plant: {reason}")
+    return scenario
 
 
 def _child(scenario, node: str, flight: str) -> int:

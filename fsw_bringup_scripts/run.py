@@ -149,6 +149,7 @@ def config_from(args: argparse.Namespace, graph: list[str]) -> GraphConfig:
         velocity_ft_s=args.velocity, flexible=flexible, dt=args.dt, duration=args.duration,
         mode=args.mode, initial_state=x0 if args.alpha0 else [],
         law=design_law(args.design_velocity, flexible=args.design == "flexible"),
+        law_velocity_ft_s=args.design_velocity,
         injection=pulse(args.gust_pulse) if "injector" in graph else None,
         gust_parameters={"dt": args.dt, "gust_type": "sharp" if args.gust_pulse else "none",
                          "gust_amplitude": gust_to_si(args.gust_pulse),
