@@ -11,11 +11,13 @@ parameters or files prints one line and exits with code 2.
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
+from pathlib import Path
 
 import rclpy
 from rclpy.context import Context
@@ -29,6 +31,25 @@ from rclpy.task import Future
 from fsw_plant.contract.param_spec import ParamSpec, help_text
 
 EXECUTORS = ("events", "single")
+#: The Fast DDS XML profile every node process uses unless the user names their own.
+DDS_PROFILE = Path(__file__).resolve().parents[1] / "data" / "fastdds_profile.xml"
+#: The environment variable Fast DDS 2.x (ROS 2 Jazzy ships 2.14) reads its default XML
+#: profiles from; Fast DDS 3 reads ``FASTDDS_DEFAULT_PROFILES_FILE``.
+DDS_PROFILE_VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"
+DDS_PROFILE_VARIABLES = (DDS_PROFILE_VARIABLE, "FASTDDS_DEFAULT_PROFILES_FILE")
+
+
+def use_dds_profile() -> str | None:
+    """Point Fast DDS at the packaged profile (``DDS_PROFILE``) unless the user has set
+    ``FASTRTPS_DEFAULT_PROFILES_FILE`` or ``FASTDDS_DEFAULT_PROFILES_FILE`` (to their own
+    file, or to an empty value for Fast DDS's built-in defaults). Must run before the process
+    creates its first DDS participant (``rclpy.init``): Fast DDS reads the variable once.
+    Returns the profile file in effect (None: Fast DDS's defaults)."""
+    for name in DDS_PROFILE_VARIABLES:
+        if name in os.environ:
+            return os.environ[name] or None
+    os.environ[DDS_PROFILE_VARIABLE] = str(DDS_PROFILE)
+    return str(DDS_PROFILE)
 
 
 def make_executor(kind: str, context: Context) -> Executor:
@@ -94,6 +115,7 @@ def run(factories: Sequence[Callable[[Context, StopFlag], Node]], executor_kind:
     created from its parameters or files: one line on stderr says why, e.g. the file and field
     of a bad data file).
     """
+    use_dds_profile()
     context = Context()
     rclpy.init(args=args, context=context, signal_handler_options=SignalHandlerOptions.NO)
     stop = StopFlag()
