@@ -12,6 +12,8 @@ import sys
 
 import pytest
 
+from fsw_plant.contract.runtime import use_dds_profile
+
 #: Domain ids 1..200 are used; 0 (the default) is left to interactive use.
 _DOMAIN = 1 + os.getpid() % 200
 os.environ["ROS_DOMAIN_ID"] = str(_DOMAIN)
@@ -19,6 +21,9 @@ os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.pop("ROS_LOCALHOST_ONLY", None)
 # The project installs its ament index into the interpreter's prefix (the venv).
 os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
+# The nodes' Fast DDS profile, for the nodes created in this process as for the node processes
+# (set before any participant exists: Fast DDS reads it once).
+use_dds_profile()
 
 
 @pytest.fixture

@@ -111,3 +111,12 @@ def stop_and_time(
 
 
 SIGNALS = [signal.SIGINT, signal.SIGTERM]
+
+
+def request_reader_gids(node, service: str) -> set[bytes]:
+    """GIDs of the request readers of ``service`` (e.g. ``/fsw_gain_scheduler/reload``) that
+    ``node``'s participant has discovered: one per server, a killed server's until its
+    participant's lease expires."""
+    topic = f"rq{service}Request"  # the DDS topic of the requests (rmw_fastrtps naming)
+    return {bytes(info.endpoint_gid) for info in
+            node.get_subscriptions_info_by_topic(topic, no_mangle=True)}

@@ -18,13 +18,14 @@ from node_graph import DT_NS, PacedGraph
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from ros_helpers import child_processes, spin_until
+from ros_helpers import child_processes, request_reader_gids, spin_until
 from std_srvs.srv import Trigger
 
 from fsw_plant.plant_node import PlantNode
 from fsw_sas.sas_node import SasNode
 
 X0 = [0.0, 8.73 / 1000.0, 0.0, 0.0, 0.0, 0.0]
+RELOAD = "/fsw_gain_scheduler/reload"
 
 
 def _argv(module: str, *params: str) -> list[str]:
@@ -117,6 +118,8 @@ def test_gust_node_and_scheduler_killed_loop_flies_on(ros_context, capsys):
                                     "velocity_ft_s:=1100.0"))
             assert local.until(lambda: plant.protocol.k > 300, 30.0), "the loop did not run"
             assert not plant.protocol.gust_lost
+            assert local.until(lambda: bool(request_reader_gids(client, RELOAD)), 30.0)
+            stale = request_reader_gids(client, RELOAD)
             gains = list(sas.get_parameter("gains.G_y").value)
             gust.send_signal(signal.SIGKILL)
             scheduler.send_signal(signal.SIGKILL)
@@ -139,18 +142,15 @@ def test_gust_node_and_scheduler_killed_loop_flies_on(ros_context, capsys):
             k_back = plant.protocol.k
             assert local.until(lambda: plant.protocol.k > k_back + 200, 10.0)
             assert not plant.protocol.gust_lost and plant.protocol.gust_losses >= 1
-            # The killed scheduler's service outlives it in discovery: a request sent to it
-            # alone is never answered, so retry until the new one answers.
-            reload = client.create_client(Trigger, "/fsw_gain_scheduler/reload")
-            reply, attempts = None, 0
-            while reply is None and time.monotonic() - spawned < 30.0:
-                attempts += 1
-                assert local.until(reload.service_is_ready, 20.0)
-                future = reload.call_async(Trigger.Request())
-                if local.until(future.done, 3.0):
-                    reply = future.result()
-                else:
-                    reload.remove_pending_request(future)
+            # The killed scheduler's service outlives it in discovery (until its lease
+            # expires) and a request sent to it alone is never answered: call once the
+            # restarted scheduler's service is discovered (tests/test_reload_restart.py).
+            assert local.until(lambda: request_reader_gids(client, RELOAD) - stale, 30.0)
+            reload = client.create_client(Trigger, RELOAD)
+            assert local.until(reload.service_is_ready, 10.0)
+            future = reload.call_async(Trigger.Request())
+            assert local.until(future.done, 10.0), "the reload was not answered"
+            reply = future.result()
             assert reply is not None and reply.success, reply
             assert local.until(lambda: "1100 ft/s" in sas.protocol.description, 2.0)
         finally:
@@ -160,7 +160,7 @@ def test_gust_node_and_scheduler_killed_loop_flies_on(ros_context, capsys):
               f"after {detected * 1e3:.0f} ms (timeouts 200 ms); the loop flew on on the last "
               f"gains, steps {k_killed}..{k_back} ({k_back - k_killed}) with no gust and "
               f"theta_c = 0; restarted nodes back {resumed - spawned:.2f} s after spawn; "
-              f"reload after restart ({attempts} attempts): {reply.message}")
+              f"reload after restart (one request): {reply.message}")
 
 
 def test_departure_stops_integration(ros_context):

@@ -41,13 +41,18 @@ DDS_PROFILE_VARIABLES = (DDS_PROFILE_VARIABLE, "FASTDDS_DEFAULT_PROFILES_FILE")
 
 def use_dds_profile() -> str | None:
     """Point Fast DDS at the packaged profile (``DDS_PROFILE``) unless the user has set
-    ``FASTRTPS_DEFAULT_PROFILES_FILE`` or ``FASTDDS_DEFAULT_PROFILES_FILE`` (to their own
-    file, or to an empty value for Fast DDS's built-in defaults). Must run before the process
-    creates its first DDS participant (``rclpy.init``): Fast DDS reads the variable once.
-    Returns the profile file in effect (None: Fast DDS's defaults)."""
+    ``FASTRTPS_DEFAULT_PROFILES_FILE`` or ``FASTDDS_DEFAULT_PROFILES_FILE``: to their own file
+    (used as it is), or to an empty value for Fast DDS's built-in defaults (the empty variable
+    is then removed from this process's environment, so that Fast DDS does not log a failed
+    load of the file ""). Must run before the process creates its first DDS participant
+    (``rclpy.init``): Fast DDS reads the variable once. Returns the profile file in effect
+    (None: Fast DDS's defaults)."""
     for name in DDS_PROFILE_VARIABLES:
         if name in os.environ:
-            return os.environ[name] or None
+            if os.environ[name]:
+                return os.environ[name]
+            del os.environ[name]
+            return None
     os.environ[DDS_PROFILE_VARIABLE] = str(DDS_PROFILE)
     return str(DDS_PROFILE)
 

@@ -13,12 +13,14 @@
       <rtps>
         <builtin>
           <discovery_config>
-            <!-- A participant silent for 5 s is gone (default 20 s): a killed node's
-                 endpoints and services leave the graph in seconds. Any message from a
-                 participant renews its lease, so a live, busy one never expires. -->
-            <leaseDuration><sec>5</sec><nanosec>0</nanosec></leaseDuration>
-            <!-- Announce every 1 s (default 3 s): a lease survives 4 lost announcements. -->
-            <leaseAnnouncement><sec>1</sec><nanosec>0</nanosec></leaseAnnouncement>
+            <!-- A participant silent for 2 s is gone (default 20 s): a killed node's
+                 endpoints and services leave the graph 2 s after the kill, so a client that
+                 waits for a restarted service waits for the live one. Any message from a
+                 participant renews its lease, so a live, busy one does not expire. -->
+            <leaseDuration><sec>2</sec><nanosec>0</nanosec></leaseDuration>
+            <!-- Announce every 0.5 s (default 3 s): an idle participant's lease survives 3
+                 lost announcements in a row. -->
+            <leaseAnnouncement><sec>0</sec><nanosec>500000000</nanosec></leaseAnnouncement>
           </discovery_config>
         </builtin>
       </rtps>
