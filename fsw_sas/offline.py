@@ -29,13 +29,15 @@ from fsw_sas.rms import rms_activity, sampled_stick_rms
 class SampledResponse:
     """Histories at t_k = k dt: states x_k (k = 0..N), measurements y_k and commands u_k
     (k = 0..N-1); ``departed``: why the loop stopped before N steps ('' if it did not; then
-    the last command is the one that would have departed)."""
+    the last command is the one that would have departed); ``limited_steps``: steps on which
+    an actuator limit was active (the plant's limits, if it has any)."""
 
     t: np.ndarray
     x: np.ndarray
     y: np.ndarray
     u: np.ndarray
     departed: str = ""
+    limited_steps: int = 0
 
 
 @dataclass(frozen=True)
@@ -56,7 +58,7 @@ def fly(plant: SampledPlant, law: ControlLaw, gust_ft_s: np.ndarray,
     rows = indices(plant.outputs, law.measurements, "output")
     columns = indices(SURFACES, law.surfaces, "surface")
     xs, ys, us = [plant.x], [], []
-    departed = ""
+    departed, limited = "", 0
     for k in range(len(theta_c)):
         y = plant.measure()
         surfaces = plant.held_surfaces()
@@ -64,12 +66,14 @@ def fly(plant: SampledPlant, law: ControlLaw, gust_ft_s: np.ndarray,
         surfaces[columns] = u
         ys.append(y)
         us.append(u)
-        departed = plant.step(surfaces, float(gust_ft_s[k])).departed
+        outcome = plant.step(surfaces, float(gust_ft_s[k]))
+        limited += outcome.position_limited or outcome.rate_limited
+        departed = outcome.departed
         if departed:
             break
         xs.append(plant.x)
     return SampledResponse(t=plant.dt * np.arange(len(xs)), x=np.array(xs), y=np.array(ys),
-                           u=np.array(us), departed=departed)
+                           u=np.array(us), departed=departed, limited_steps=limited)
 
 
 def sampled_loop(velocity_ft_s: float, flexible: bool, law: ControlLaw, dt: float,

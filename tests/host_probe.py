@@ -29,7 +29,7 @@ from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 
 from fsw_plant.contract import topics
-from fsw_plant.contract.runtime import StopFlag, make_executor, spin_until, use_dds_profile
+from fsw_plant.contract.runtime import StopFlag, apply_dds_profile, make_executor, spin_until
 from fsw_plant.contract.units import from_si, stamp_ns
 from fsw_plant.contract.wire import JointStateReader
 
@@ -79,7 +79,7 @@ def main() -> int:
     p.add_argument("--timeout", type=float, default=120.0, help="s wall")
     p.add_argument("--progress", type=int, default=100, help="print every this many states")
     args = p.parse_args()
-    use_dds_profile()
+    apply_dds_profile()
     context = Context()
     rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
     stop = StopFlag()

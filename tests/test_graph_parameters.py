@@ -48,3 +48,27 @@ def test_scheduler_follows_the_plant(ros_context):
     finally:
         for node in (scheduler, sas, plant):
             node.destroy_node()
+
+
+def test_the_scheduler_builds_the_structural_mode_design(ros_context):
+    """The recommended structural-mode design (flaperon, Z_T_dot weight 0.2) from the
+    scheduler's own schedule, pushed into the SAS by a reload."""
+    from std_srvs.srv import Trigger
+
+    from fsw_sas.designs import design_law
+
+    sas = SasNode(ros_context)
+    scheduler = GainSchedulerNode(ros_context, local_nodes={"fsw_sas": sas}, parameter_overrides=[
+        Parameter(k, value=v) for k, v in {
+            "grid_ft_s": [900.0, 1000.0, 1100.0], "flexible_design": True, "gamma": 1.0,
+            "beta": 0.0, "z_t_dot_weight": 0.2, "velocity_ft_s": 1000.0}.items()])
+    try:
+        reply = scheduler._on_reload(Trigger.Request(), Trigger.Response())
+        assert reply.success and "Z_T_dot weight 0.2" in reply.message, reply.message
+        expected = design_law(1000.0, flexible=True, gamma=1.0, beta=0.0, z_t_dot_weight=0.2)
+        np.testing.assert_allclose(sas.get_parameter("gains.G_y").value,
+                                   expected.G_y.ravel(), rtol=1e-8)
+        assert list(sas.get_parameter("gains.surfaces").value) == ["flaperon"]
+    finally:
+        for node in (scheduler, sas):
+            node.destroy_node()

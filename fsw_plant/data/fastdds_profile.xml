@@ -1,45 +1,34 @@
-<?xml version="1.0" encoding="UTF-8"?>
+<?xml version="1.0" encoding="UTF-8" ?>
 <!--
-  Fast DDS profile of the FSW graph's processes (docs/hosts.md). Every node process points
-  FASTRTPS_DEFAULT_PROFILES_FILE at this file before rclpy.init unless the variable (or
-  FASTDDS_DEFAULT_PROFILES_FILE) is already set; set it to your own file, or to an empty
-  value for Fast DDS's built-in defaults. Only timing is changed; the ROS QoS of every
-  publisher and subscription (reliability, history, depth, durability) still comes from the
-  code. The numbers are measured choices (docs/hosts.md has the measurements).
+  Fast DDS profile of the FSW graph, applied by fsw_plant.contract.runtime to every node process
+  unless FASTRTPS_DEFAULT_PROFILES_FILE is already set (point it at your own file to override).
+
+  participant: a process announces itself every 0.5 s and is dropped by its peers 2 s after its
+  last announcement (Fast DDS default: 20 s). A killed node's endpoints then disappear in about
+  2 s, which is how the plant and the SAS tell a dead gust node or SAS (no matched publisher)
+  from a late sample (publisher still matched): see docs/faults.md.
+
+  data_writer: a reliable writer sends a heartbeat every 100 ms (Fast DDS default: 3 s), so a
+  sample a reader missed (for example one sent just before that reader matched the writer) is
+  repaired within about 100 ms; in lockstep nothing else would trigger the repair until the step
+  completes.
 -->
-<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+<dds xmlns="http://www.eprosima.com">
   <profiles>
     <participant profile_name="fsw_participant" is_default_profile="true">
       <rtps>
         <builtin>
           <discovery_config>
-            <!-- A participant silent for 2 s is gone (default 20 s): a killed node's
-                 endpoints and services leave the graph 2 s after the kill, so a client that
-                 waits for a restarted service waits for the live one. Any message from a
-                 participant renews its lease, so a live, busy one does not expire. -->
-            <leaseDuration><sec>2</sec><nanosec>0</nanosec></leaseDuration>
-            <!-- Announce every 0.5 s (default 3 s): an idle participant's lease survives 3
-                 lost announcements in a row. -->
-            <leaseAnnouncement><sec>0</sec><nanosec>500000000</nanosec></leaseAnnouncement>
+            <leaseDuration><sec>2</sec></leaseDuration>
+            <leaseAnnouncement><nanosec>500000000</nanosec></leaseAnnouncement>
           </discovery_config>
         </builtin>
       </rtps>
     </participant>
     <data_writer profile_name="fsw_data_writer" is_default_profile="true">
       <times>
-        <!-- A reliable sample lost on the wire is repaired on the reader's NACK, which only a
-             heartbeat asks for; in lockstep no later sample comes before the repair, so the
-             step waits for the next heartbeat: 10 ms here (default 3 s). -->
-        <heartbeatPeriod><sec>0</sec><nanosec>10000000</nanosec></heartbeatPeriod>
-        <!-- Resend at once on a NACK (default 5 ms). -->
-        <nackResponseDelay><sec>0</sec><nanosec>0</nanosec></nackResponseDelay>
+        <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
       </times>
     </data_writer>
-    <data_reader profile_name="fsw_data_reader" is_default_profile="true">
-      <times>
-        <!-- Answer a heartbeat at once (default 5 ms). -->
-        <heartbeatResponseDelay><sec>0</sec><nanosec>0</nanosec></heartbeatResponseDelay>
-      </times>
-    </data_reader>
   </profiles>
 </dds>
