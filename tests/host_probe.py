@@ -5,7 +5,8 @@
 Subscribes to /fsw/state (the graph's QoS, serialized samples decoded by the contract's wire
 codec) and /diagnostics. Every ``--progress`` distinct states it prints ``state K T`` (K the
 step, T the receive time, s of CLOCK_MONOTONIC, which every process on the machine shares) to
-stdout. It ends when the plant reports ``finished`` on /diagnostics, on SIGINT/SIGTERM or after
+stdout, and for every /diagnostics status of another node ``diag NODE JSON`` (its key/values).
+It ends when the plant reports ``finished`` on /diagnostics, on SIGINT/SIGTERM or after
 ``--timeout`` s, and writes FILE.json: ``states`` ([t_ns, [x...], receive time]) in arrival
 order (repeats included), ``plant`` (the plant's last diagnostic values) and ``plant_reports``
 ([receive time, level, message]). Exit code 0 when the plant finished, 1 otherwise. Floats
@@ -65,6 +66,8 @@ class HostProbe(Node):
         now = time.monotonic()
         for status in msg.status:
             if status.hardware_id != "fsw_plant":
+                values = {kv.key: kv.value for kv in status.values}
+                print(f"diag {status.hardware_id} {json.dumps(values)}", flush=True)
                 continue
             self.plant = {kv.key: kv.value for kv in status.values}
             level = {0: "ok", 1: "warn", 2: "error"}.get(int.from_bytes(status.level), "stale")

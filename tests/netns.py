@@ -10,9 +10,10 @@ removed by ``delete`` (``ip netns del`` takes the veth pairs and the bridge with
 processes still inside the namespaces (only ones this test started) are killed.
 
 Faults: ``set_loss(percent)`` drops that share of every host's outgoing packets on ``eth0``
-(nftables: ``oifname != lo numgen random mod 100 < P drop``), so each packet crossing a link
-is lost with probability P once; ``cut(role)`` / ``restore(role)`` set the role's bridge port
-down / up (``ip link set ... down``), as if its cable were pulled at the switch.
+(nftables: ``oifname != lo numgen random mod 100 < P drop``, counted: ``dropped``), so each
+packet crossing a link is lost with probability P once; ``cut(role)`` / ``restore(role)`` set
+the role's bridge port down / up (``ip link set ... down``), as if its cable were pulled at the
+switch.
 """
 
 from __future__ import annotations
@@ -156,13 +157,23 @@ class TestNetwork:
             rules = (f"table inet {LOSS_TABLE} {{\n"
                      "  chain out {\n"
                      "    type filter hook output priority 0; policy accept;\n"
-                     f"    oifname != \"lo\" numgen random mod 100 < {percent} drop\n"
+                     f"    oifname != \"lo\" numgen random mod 100 < {percent} counter drop\n"
                      "  }\n"
                      "}\n")
             done = subprocess.run(["ip", "netns", "exec", ns, "nft", "-f", "-"], input=rules,
                                   capture_output=True, text=True, timeout=10.0)
             if done.returncode != 0:
                 raise RuntimeError(f"nft in {ns}: {done.stderr.strip()}")
+
+    def dropped(self) -> int:
+        """Packets the loss rules have dropped so far, all hosts (since ``set_loss``)."""
+        total = 0
+        for ns in self.namespaces.values():
+            listed = subprocess.run(["ip", "netns", "exec", ns, "nft", "list", "table", "inet",
+                                     LOSS_TABLE], capture_output=True, text=True, timeout=10.0)
+            words = listed.stdout.split()
+            total += sum(int(words[i + 1]) for i, w in enumerate(words[:-1]) if w == "packets")
+        return total
 
     def cut(self, role: str) -> None:
         """Set the bridge port of ``role`` down (its link is cut)."""
