@@ -23,8 +23,9 @@ publisher theta_c = 0.
 
 Stamps (``fsw_plant.contract.checks.StampTracker``): the first sample may carry any stamp
 >= 0 (a SAS may join a running plant); later samples and commands are refused more than
-``future_horizon`` after the last accepted sample or before it; a repeat of the last stamp is
-answered again.
+``future_horizon`` after the last accepted sample or before it; a repeat of the last answered
+stamp (the plant published the step again) gets the same answer again, without a second pass
+through the law (whose u_{k-1} is the previous answer).
 
 Gains: a new law with the same names as the one in force is blended linearly from the law in
 force over ``blend_time`` s of sample time (starting at the next sample), unless no sample has
@@ -100,6 +101,7 @@ class SasProtocol:
         self._commands: dict[int, float] = {}
         self._pending: tuple[int, int, int, np.ndarray] | None = None
         self._pending_since = 0.0
+        self._last_answer: tuple[int, Answer] | None = None
         self._index: tuple[tuple[str, ...], list[int]] | None = None
         self._limits: tuple[tuple[str, ...], ActuatorLimits | None, ActuatorLimits | None] = (
             (), None, None)
@@ -184,6 +186,11 @@ class SasProtocol:
         if isinstance(verdict, Rejection):
             return self.reject(self.samples_topic, verdict)
         t_ns = verdict
+        if self._last_answer is not None and self._last_answer[0] == t_ns:
+            # The plant published the step again (its answer was lost or late): the same
+            # answer, and u_prev stays u_{k-1}'s successor, not a second pass through the law.
+            self.answered += 1
+            return [self._last_answer[1]]
         for old in [s for s in self._commands if s < t_ns]:
             del self._commands[old]
         y = self._selected(names, values)
@@ -245,7 +252,9 @@ class SasProtocol:
                 u = result.applied
         self.u_prev = u
         self.answered += 1
-        return [*actions, Answer(sec, nanosec, law.surfaces, u.tolist())]
+        answer = Answer(sec, nanosec, law.surfaces, u.tolist())
+        self._last_answer = (t_ns, answer)
+        return [*actions, answer]
 
     def _limits_of(self, surfaces: tuple[str, ...]) -> ActuatorLimits | None:
         """The settings' actuator limits of ``surfaces`` (cached per surfaces and settings)."""
