@@ -55,8 +55,9 @@ def namespaces_unavailable() -> str | None:
     except (RuntimeError, subprocess.TimeoutExpired) as err:
         return f"cannot create a network namespace: {err}"
     try:
-        _run(["ip", "-n", name, "link", "add", "br0", "type", "bridge"])
-        _run(["ip", "-n", name, "link", "add", "a", "type", "veth", "peer", "name", "b"])
+        _run(["ip", "-n", name, "link", "add", "name", "br0", "type", "bridge"])
+        _run(["ip", "-n", name, "link", "add", "name", "a", "type", "veth", "peer", "name",
+                  "b"])
     except (RuntimeError, subprocess.TimeoutExpired) as err:
         return f"cannot create a bridge and a veth pair in a namespace: {err}"
     finally:
@@ -92,12 +93,13 @@ class TestNetwork:
         """Make the switch and host namespaces, the bridge, the veth pairs and addresses."""
         sw = self.switch
         self._add_namespace(sw)
-        _run(["ip", "-n", sw, "link", "add", "br0", "type", "bridge", "mcast_snooping", "0"])
+        _run(["ip", "-n", sw, "link", "add", "name", "br0", "type", "bridge", "mcast_snooping",
+              "0"])
         _run(["ip", "-n", sw, "link", "set", "br0", "up"])
         for role, ns in self.namespaces.items():
             self._add_namespace(ns)
-            _run(["ip", "-n", sw, "link", "add", role, "type", "veth", "peer", "name", "eth0",
-                  "netns", ns])
+            _run(["ip", "-n", sw, "link", "add", "name", role, "type", "veth", "peer", "name",
+                  "eth0", "netns", ns])
             _run(["ip", "-n", sw, "link", "set", role, "master", "br0"])
             _run(["ip", "-n", sw, "link", "set", role, "up"])
             _run(["ip", "-n", ns, "addr", "add", f"{self.addresses[role]}/{SUBNET_BITS}",

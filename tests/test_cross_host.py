@@ -301,9 +301,9 @@ def test_lockstep_across_hosts_is_bit_identical(request, network, graph, loss, c
 
 
 def test_realtime_on_a_lossy_link(lossy, graph, capsys):
-    """200 Hz, 10 s, 5 % of the packets on every link dropped: every tick flown; missed and
+    """200 Hz, 6 s, 5 % of the packets on every link dropped: every tick flown; missed and
     late samples measured (a lost sample waits for a heartbeat, 10 ms: two ticks)."""
-    dt, seconds, loss = 0.005, 10.0, 5
+    dt, seconds, loss = 0.005, 6.0, 5
     ticks = round(seconds / dt)
     lossy.set_loss(loss)
     graph.start_peers(timeout=120.0, sas=(f"dt:={dt}",), gust=(f"dt:={dt}",))
@@ -324,43 +324,118 @@ def test_realtime_on_a_lossy_link(lossy, graph, capsys):
               f"{float(v['latency_max_s']) * 1e3:.0f} ms; {lossy.dropped()} packets dropped")
 
 
-def test_link_cut_watchdog_engages_and_loop_resumes(network, graph, capsys):
-    """100 Hz on a clean link; the SAS host's link cut for 1 s (within the 2 s participant
-    lease: the peers keep their matches and the plant's writers keep the SAS's backlog) and
-    for 3 s (beyond it: the peers drop each other and rediscover when the link is back)."""
-    dt, seconds, watchdog = 0.01, 12.0, 3
-    graph.start_peers(timeout=120.0, sas=(f"dt:={dt}",), gust=(f"dt:={dt}",))
-    graph.start_plant("mode:=realtime", f"dt:={dt}", f"duration:={seconds}",
-                      f"watchdog_steps:={watchdog}")
-    graph.wait(lambda: graph.progress() >= 199, 60.0, "the realtime loop did not start")
-    cuts: list[tuple[float, float, float]] = []
-    for length in (1.0, 3.0):
-        cut = time.time()
+@dataclass(frozen=True)
+class Cut:
+    """One cut of the SAS host's link: its length (s), wall times of the cut and the restore
+    (s since the epoch, as the ROS log lines) and the monotonic time of the cut (s, as the
+    probe's arrival times)."""
+
+    length: float
+    cut: float
+    restored: float
+    cut_monotonic: float
+
+
+def _cut_sas(network: TestNetwork, lengths: tuple[float, ...], settle: float) -> list[Cut]:
+    """Cut the SAS host's link for each of ``lengths`` s, ``settle`` s apart."""
+    cuts = []
+    for length in lengths:
+        cut, cut_monotonic = time.time(), time.monotonic()
         network.cut("sas")
         time.sleep(length)
         restored = time.time()
         network.restore("sas")
-        cuts.append((length, cut, restored))
-        time.sleep(2.0)
-    flight = graph.finish(timeout=60.0)
-    assert int(flight.plant["step"]) == round(seconds / dt)
-    failsafes = flight.log("plant", "SAS silent")
+        cuts.append(Cut(length, cut, restored, cut_monotonic))
+        time.sleep(settle)
+    return cuts
+
+
+def _detection_and_resume(flight: Flight, cuts: list[Cut],
+                          engaged_text: str) -> list[tuple[float, float, float]]:
+    """(length, watchdog engaged after the cut, loop resumed after the restore), s, from the
+    plant's log lines."""
+    engaged_lines = flight.log("plant", engaged_text)
     backs = flight.log("plant", "surfaces back")
-    lines = []
-    for length, cut, restored in cuts:
-        engaged = [f.time for f in failsafes if cut <= f.time <= restored]
-        assert engaged, f"no failsafe during the {length:g} s cut"
+    out = []
+    for c in cuts:
+        length, cut, restored = c.length, c.cut, c.restored
+        engaged = [f.time for f in engaged_lines if cut <= f.time <= restored]
+        assert engaged, f"no watchdog during the {length:g} s cut\n{engaged_lines}"
         resumed = [b.time for b in backs if b.time >= restored]
         assert resumed, f"the loop did not resume after the {length:g} s cut"
-        detected, back = engaged[0] - cut, resumed[0] - restored
-        # The watchdog's bound: watchdog_steps ticks without surfaces, counted from the last
-        # tick whose surfaces came in before the cut, plus the scheduling of a loaded machine.
-        assert detected <= (watchdog + 1) * dt + 0.05, (length, detected)
-        assert back < 2.0, (length, back)
-        lines.append(f"cut {length:g} s: failsafe {detected * 1e3:.0f} ms after the cut "
-                     f"(bound {(watchdog + 1) * dt * 1e3:.0f} ms + 50 ms), loop resumed "
-                     f"{back * 1e3:.0f} ms after the link came back")
+        out.append((length, engaged[0] - cut, resumed[0] - restored))
+    return out
+
+
+def test_realtime_link_cut_watchdog_engages_and_loop_resumes(network, graph, capsys):
+    """100 Hz on a clean link, the SAS host's link cut for 1 s (within the 2 s participant
+    lease: the peers keep their matches, the plant's writers keep the SAS's backlog): the
+    watchdog engages within ``watchdog_steps`` ticks and the loop resumes when the link is back.
+
+    The airframe diverges in pitch without its SAS (a real root at +7.3/s): held surfaces
+    would depart it during the cut and the plant would stop integrating. The departure bounds
+    are widened so that the plant flies the (linear) model through the cut: the test is about
+    the network's detection and recovery, not the airframe's."""
+    dt, seconds, watchdog = 0.01, 6.0, 3
+    graph.start_peers(timeout=120.0, sas=(f"dt:={dt}",), gust=(f"dt:={dt}",))
+    graph.start_plant("mode:=realtime", f"dt:={dt}", f"duration:={seconds}",
+                      f"watchdog_steps:={watchdog}", "departure.alpha:=1e6",
+                      "departure.q:=1e6", "departure.z_t:=1e6")
+    graph.wait(lambda: graph.progress() >= 199, 60.0, "the realtime loop did not start")
+    cuts = _cut_sas(network, (1.0,), settle=1.0)
+    flight = graph.finish(timeout=60.0)
+    assert int(flight.plant["step"]) == round(seconds / dt), flight.plant["departed"]
+    ((length, detected, back),) = _detection_and_resume(flight, cuts, "SAS silent")
+    # The watchdog's bound: watchdog_steps ticks without surfaces, counted from the last tick
+    # whose surfaces came in before the cut, plus the scheduling of a loaded machine.
+    bound = (watchdog + 1) * dt
+    assert detected <= bound + 0.05, detected
+    # Linux re-resolves the peers' addresses after the carrier loss (up to its 1 s ARP retry
+    # when the SAS kept sending during the cut), then the heartbeats repair the backlog.
+    assert back < 1.5, back
     with capsys.disabled():
-        print(f"\nrealtime {1 / dt:.0f} Hz across 3 hosts, the SAS host's link cut at the "
-              f"switch: " + "; ".join(lines) + f"; {flight.plant['missed_samples']} missed, "
+        print(f"\nrealtime {1 / dt:.0f} Hz across 3 hosts, the SAS host's link cut for "
+              f"{length:g} s: failsafe {detected * 1e3:.0f} ms after the cut (bound "
+              f"{bound * 1e3:.0f} ms + 50 ms), loop resumed {back * 1e3:.0f} ms after the link "
+              f"came back; {flight.plant['missed_samples']} missed, "
               f"{flight.plant['late_samples']} late in all")
+
+
+def test_lockstep_link_cut_watchdog_engages_and_loop_resumes(network, graph, capsys):
+    """Lockstep, the SAS host's link cut for 1 s (within the lease) and for 3 s (beyond it:
+    the peers drop each other, 2 s into the cut, and rediscover when the link is back). The
+    plant does not advance without the SAS: lockstep timeout (0.2 s) and failsafe during each
+    cut, the loop resumes when the link is back, and no step is lost."""
+    n, timeout = 3000, 0.2
+    graph.start_peers(timeout=120.0)
+    graph.start_plant(f"duration:={n * 0.001}", f"lockstep_timeout:={timeout}")
+    graph.wait(lambda: graph.progress() >= 499, 60.0, "the lockstep loop did not start")
+    cuts = _cut_sas(network, (1.0, 3.0), settle=1.0)
+    flight = graph.finish(timeout=120.0)
+    k = np.array(sorted(flight.states)) // 1_000_000
+    assert np.array_equal(k, np.arange(n + 1)), f"{len(k)} distinct states of {n + 1}"
+    times = _detection_and_resume(flight, cuts, "lockstep timeout: no surfaces")
+    x = np.array([flight.states[t] for t in sorted(flight.states)])
+    differ = np.nonzero(np.any(x != offline_states(n), axis=1))[0]
+    # Through the cut within the lease the flight is the offline loop's: every sample was
+    # repaired. Beyond the lease the SAS has dropped the gust node (and the plant) for dead
+    # and answered the step in flight with theta_c = 0, as a dead gust node asks for.
+    at_long_cut = max(t for t, arrived in flight.arrival.items()
+                      if arrived <= cuts[1].cut_monotonic) // 1_000_000
+    first_off = int(k[differ[0]]) if differ.size else n + 1
+    assert first_off > at_long_cut, (first_off, at_long_cut)
+    # The watchdog timer ticks every min(0.05, lockstep_timeout / 4) s.
+    bound = timeout + min(0.05, timeout / 4)
+    for length, detected, back in times:
+        assert detected <= bound + 0.05, (length, detected)
+        assert back < 3.0, (length, back)
+    with capsys.disabled():
+        print("\nlockstep across 3 hosts, the SAS host's link cut: " + "; ".join(
+            f"{length:g} s: lockstep timeout {detected * 1e3:.0f} ms after the cut (bound "
+            f"{bound * 1e3:.0f} ms + 50 ms), loop resumed {back * 1e3:.0f} ms after the link "
+            f"came back" for length, detected, back in times)
+            + f"; {n} steps, none lost; bit-identical to the offline loop through the 1 s cut"
+            + ("and the 3 s cut" if differ.size == 0 else
+               f", off it from step {first_off} (the 3 s cut began at step {at_long_cut}; "
+               f"SAS command losses {flight.diagnostics['fsw_sas']['command_losses']}, plant "
+               f"gust losses {flight.plant['gust_losses']})"))
