@@ -4,23 +4,26 @@ The hosts are network namespaces joined by veth pairs and a bridge (``tests/netn
 /24 from 198.18.0.0/24, addresses only inside the namespaces, no route out, the bridge in a
 fourth namespace, everything deleted by the module's finalizer). Discovery is Fast DDS's
 multicast on the bridge (``ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET``; no static peers needed).
-Namespaces on one machine share ``/dev/shm``, real hosts do not: Fast DDS's built-in
-transports are limited to UDPv4 (``FASTDDS_BUILTIN_TRANSPORTS``), and the plant host's packet
-counters show that every step crossed the links. Every process uses the packaged Fast DDS
-profile (``fsw_plant/data/fastdds_profile.xml``, as the node lifecycle applies it). An
-observer on the plant host (``tests/host_probe.py``) receives every state and the plant's
-diagnostics; the SAS and gust node report theirs on /diagnostics across the links.
+The processes are run by ``tests/host_graph.py``: namespaces on one machine share
+``/dev/shm``, real hosts do not, so Fast DDS's built-in transports are limited to UDPv4, and
+the plant host's packet counters show that every step crossed the links. Every process uses
+the packaged Fast DDS profile (``fsw_plant/data/fastdds_profile.xml``, as the node lifecycle
+applies it). An observer on the plant host (``tests/host_probe.py``) receives every state and
+the plant's diagnostics; the SAS and the gust node report theirs on /diagnostics across the
+links. The plant starts once the SAS reports that it is matched to the gust node's commands
+(a SAS that has not yet discovered a command publisher answers with theta_c = 0).
 
 - Lockstep on a clean link and with 5 % and 20 % of the packets on every link dropped
   (nftables on each host's output): every step arrives once, the states equal the offline
   sampled loop bit for bit, and the steps/s of each condition are printed.
 - Realtime at 200 Hz with 5 % loss: missed and late samples, failsafe engagements and the
   measurement-to-surface latency are printed.
-- Realtime at 100 Hz on a clean link, the SAS host's link cut at the switch
-  (``ip link set ... down``) for 1 s (shorter than the 2 s participant lease) and for 3 s
-  (longer: the peers drop each other and must rediscover): the plant's watchdog engages
-  within ``watchdog_steps`` ticks (bound checked) and the loop resumes once the link is
-  back; detection and resume times are printed.
+- The SAS host's link cut at the switch (``ip link set ... down``): realtime at 100 Hz for
+  1 s (shorter than the 2 s participant lease): the plant's watchdog engages within
+  ``watchdog_steps`` ticks (bound checked) and the loop resumes once the link is back;
+  lockstep for 1 s and 3 s (longer than the lease: the peers drop each other and rediscover):
+  lockstep timeout within its bound, resume, no step lost, bit-identical through the 1 s cut.
+  Detection and resume times are printed.
 
 Not injected here: delay (5 ms +- 2 ms) and reordering. They need the netem qdisc, which this
 kernel does not have ("qdisc kind is unknown"); the only shaping qdiscs it has, tbf and htb,
@@ -30,15 +33,8 @@ reordering), and no tc classifier is available for an EDT/BPF delay (docs/hosts.
 
 from __future__ import annotations
 
-import json
-import os
 import re
-import signal
-import subprocess
-import sys
-import time
 from collections.abc import Iterator
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -46,24 +42,17 @@ import pytest
 
 pytest.importorskip("rclpy")
 
+from host_graph import (
+    ROLES,
+    HostGraph,
+    cut_sas,
+    detection_and_resume,
+    offline_states,
+)
 from netns import TestNetwork, namespaces_unavailable, nftables_unavailable
 
-from fsw_gust.gust_node import default_config
-from fsw_gust.signals import SignalSource
-from fsw_plant.contract.units import gust_from_si
-from fsw_sas.designs import design_law
-from fsw_sas.offline import sampled_loop
-
-ROLES = ("plant", "sas", "gust")
-REPO = Path(__file__).resolve().parents[1]
-PROBE = Path(__file__).with_name("host_probe.py")
-#: The gust node's Dryden gust and stick seed in every run.
-SEED = 4
 #: Lockstep steps per loss condition (dt = 1 ms).
 LOCKSTEP_STEPS = {0: 2000, 5: 2000, 20: 1000}
-#: ROS log lines: severity, wall time (s since the epoch), node, message.
-LOG_FORMAT = "[{severity}] [{time}] [{name}]: {message}"
-_LOG_LINE = re.compile(r"^\[(\w+)\] \[(\d+\.\d+)\] \[([\w.]+)\]: (.*)$")
 
 
 @pytest.fixture(scope="module")
@@ -93,155 +82,6 @@ def lossy(network: TestNetwork) -> Iterator[TestNetwork]:
         network.set_loss(0)
 
 
-@dataclass
-class LogLine:
-    """One ROS log line of a node process: wall time (s since the epoch) and text."""
-
-    severity: str
-    time: float
-    text: str
-
-
-@dataclass
-class Flight:
-    """What one run across the hosts left: the probe's record and each process's log."""
-
-    states: dict[int, list[float]]
-    received: int
-    arrival: dict[int, float]
-    plant: dict[str, str]
-    diagnostics: dict[str, dict[str, str]]
-    logs: dict[str, list[LogLine]] = field(default_factory=dict)
-
-    def steps_per_second(self) -> float:
-        """Distinct steps per wall second between the first and the last state's arrival."""
-        times = sorted(self.arrival.values())
-        return (len(times) - 1) / (times[-1] - times[0])
-
-    def log(self, role: str, pattern: str) -> list[LogLine]:
-        """The ``role`` process's log lines that contain ``pattern``."""
-        return [line for line in self.logs.get(role, []) if pattern in line.text]
-
-
-class HostGraph:
-    """The graph's processes on the test hosts: probe (plant host), SAS, gust node, plant.
-
-    Every process writes its output to a file in ``directory``; ``close`` stops them all
-    (SIGINT, then SIGKILL after 5 s) and reads their logs.
-    """
-
-    def __init__(self, net: TestNetwork, directory: Path, domain: int) -> None:
-        self.net, self.directory = net, directory
-        self.env = {**os.environ, "ROS_DOMAIN_ID": str(domain),
-                    "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET",
-                    "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4", "PYTHONPATH": str(REPO),
-                    "RCUTILS_CONSOLE_OUTPUT_FORMAT": LOG_FORMAT}
-        self.env.pop("ROS_STATIC_PEERS", None)
-        self.procs: dict[str, subprocess.Popen] = {}
-        self.output = directory / "probe.json"
-
-    def _start(self, name: str, role: str, argv: list[str]) -> None:
-        with (self.directory / f"{name}.log").open("w") as out:
-            self.procs[name] = subprocess.Popen(self.net.argv(role, argv), env=self.env,
-                                                cwd=REPO, stdout=out, stderr=subprocess.STDOUT)
-
-    def start_peers(self, timeout: float, sas: tuple[str, ...] = (),
-                    gust: tuple[str, ...] = ()) -> None:
-        """Start the probe, the SAS and the gust node; return once the SAS is matched to the
-        gust node's commands and both report on /diagnostics through the links."""
-        self._start("probe", "plant", [sys.executable, str(PROBE), "--output",
-                                       str(self.output), "--timeout", str(timeout)])
-        self._start("sas", "sas", _ros(["-m", "fsw_sas.sas_node"], sas))
-        self._start("gust", "gust", _ros(["-m", "fsw_gust.gust_node"],
-                                         ("gust_type:=dryden", f"seed:={SEED}", *gust)))
-        self.wait(lambda: int(self.last_diagnostics().get("fsw_sas", {}).get(
-            "command_publishers", 0)) >= 1 and "fsw_gust" in self.last_diagnostics(), 60.0,
-            "the SAS and the gust node did not report across the links")
-
-    def start_plant(self, *params: str) -> None:
-        """Start the plant (duration, mode ... as ``NAME:=VALUE``); it waits for the SAS, the
-        gust node and both /fsw/state subscribers (gust node, probe) before step 0."""
-        self._start("plant", "plant", _ros(["-m", "fsw_plant.plant_node"], (
-            "expect_gust:=true", "min_state_subscribers:=2", "exit_at_end:=false", *params)))
-
-    def probe_lines(self) -> list[str]:
-        return (self.directory / "probe.log").read_text().splitlines()
-
-    def last_diagnostics(self) -> dict[str, dict[str, str]]:
-        """The last /diagnostics values of each node other than the plant, as probed."""
-        last: dict[str, dict[str, str]] = {}
-        for line in self.probe_lines():
-            if line.startswith("diag "):
-                _, node, values = line.split(" ", 2)
-                last[node] = json.loads(values)
-        return last
-
-    def progress(self) -> int:
-        """The last step the probe has reported (-1 before any)."""
-        steps = [int(line.split()[1]) for line in self.probe_lines()
-                 if line.startswith("state ")]
-        return steps[-1] if steps else -1
-
-    def wait(self, predicate, timeout: float, what: str) -> None:
-        """Poll ``predicate`` every 20 ms for at most ``timeout`` s; fail with the logs."""
-        deadline = time.monotonic() + timeout
-        while not predicate():
-            if time.monotonic() > deadline:
-                pytest.fail(f"{what} within {timeout:g} s\n{self.tails()}")
-            time.sleep(0.02)
-
-    def finish(self, timeout: float) -> Flight:
-        """Wait for the probe to see the plant finish; stop everything; the record."""
-        probe = self.procs["probe"]
-        self.wait(lambda: probe.poll() is not None, timeout, "the plant did not finish")
-        assert probe.returncode == 0, f"the probe did not see the plant finish\n{self.tails()}"
-        record = json.loads(self.output.read_text())
-        states: dict[int, list[float]] = {}
-        arrival: dict[int, float] = {}
-        for t_ns, x, received in record["states"]:
-            if t_ns in states:
-                assert states[t_ns] == x, f"state {t_ns} ns published twice, differently"
-            else:
-                states[t_ns], arrival[t_ns] = x, received
-        diagnostics = self.last_diagnostics()
-        return Flight(states, len(record["states"]), arrival, record["plant"], diagnostics,
-                      self.close())
-
-    def close(self) -> dict[str, list[LogLine]]:
-        """Stop every process (SIGINT, SIGKILL after 5 s) and return their parsed logs."""
-        for proc in self.procs.values():
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGINT)
-        deadline = time.monotonic() + 5.0
-        for proc in self.procs.values():
-            try:
-                proc.wait(timeout=max(0.1, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait(timeout=5.0)
-        logs = {}
-        for name in self.procs:
-            lines = (self.directory / f"{name}.log").read_text().splitlines()
-            logs[name] = [LogLine(m.group(1), float(m.group(2)), m.group(4))
-                          for m in map(_LOG_LINE.match, lines) if m]
-        return logs
-
-    def tails(self) -> str:
-        """The last lines of every process's output (for a failure message)."""
-        return "\n".join(
-            f"--- {name}:\n" + "\n".join(
-                (self.directory / f"{name}.log").read_text().splitlines()[-12:])
-            for name in self.procs)
-
-
-def _ros(argv: list[str], params: tuple[str, ...]) -> list[str]:
-    """``python ARGV --ros-args -p P ...``."""
-    out = [sys.executable, *argv, "--ros-args"]
-    for p in params:
-        out += ["-p", p]
-    return out
-
-
 @pytest.fixture
 def graph(network: TestNetwork, tmp_path: Path, ros_domain: int) -> Iterator[HostGraph]:
     """A ``HostGraph`` on the test hosts; every process is stopped afterwards."""
@@ -250,17 +90,6 @@ def graph(network: TestNetwork, tmp_path: Path, ros_domain: int) -> Iterator[Hos
         yield hosts
     finally:
         hosts.close()
-
-
-def offline_states(n: int) -> np.ndarray:
-    """The offline sampled loop under the gust node's Dryden gust and stick (seed SEED):
-    the states x_0..x_n the graph must reproduce bit for bit."""
-    source = SignalSource(default_config(gust_type="dryden", seed=SEED))
-    dt = 0.001
-    gust = np.array([gust_from_si(source.gust(k * dt)) for k in range(n)])
-    theta_c = np.array([source.command(k * dt) for k in range(n)])
-    return sampled_loop(1000.0, True, design_law(1000.0), dt, n, gust_ft_s=gust,
-                        theta_c=theta_c).x
 
 
 @pytest.mark.parametrize("loss", sorted(LOCKSTEP_STEPS))
@@ -324,49 +153,6 @@ def test_realtime_on_a_lossy_link(lossy, graph, capsys):
               f"{float(v['latency_max_s']) * 1e3:.0f} ms; {lossy.dropped()} packets dropped")
 
 
-@dataclass(frozen=True)
-class Cut:
-    """One cut of the SAS host's link: its length (s), wall times of the cut and the restore
-    (s since the epoch, as the ROS log lines) and the monotonic time of the cut (s, as the
-    probe's arrival times)."""
-
-    length: float
-    cut: float
-    restored: float
-    cut_monotonic: float
-
-
-def _cut_sas(network: TestNetwork, lengths: tuple[float, ...], settle: float) -> list[Cut]:
-    """Cut the SAS host's link for each of ``lengths`` s, ``settle`` s apart."""
-    cuts = []
-    for length in lengths:
-        cut, cut_monotonic = time.time(), time.monotonic()
-        network.cut("sas")
-        time.sleep(length)
-        restored = time.time()
-        network.restore("sas")
-        cuts.append(Cut(length, cut, restored, cut_monotonic))
-        time.sleep(settle)
-    return cuts
-
-
-def _detection_and_resume(flight: Flight, cuts: list[Cut],
-                          engaged_text: str) -> list[tuple[float, float, float]]:
-    """(length, watchdog engaged after the cut, loop resumed after the restore), s, from the
-    plant's log lines."""
-    engaged_lines = flight.log("plant", engaged_text)
-    backs = flight.log("plant", "surfaces back")
-    out = []
-    for c in cuts:
-        length, cut, restored = c.length, c.cut, c.restored
-        engaged = [f.time for f in engaged_lines if cut <= f.time <= restored]
-        assert engaged, f"no watchdog during the {length:g} s cut\n{engaged_lines}"
-        resumed = [b.time for b in backs if b.time >= restored]
-        assert resumed, f"the loop did not resume after the {length:g} s cut"
-        out.append((length, engaged[0] - cut, resumed[0] - restored))
-    return out
-
-
 def test_realtime_link_cut_watchdog_engages_and_loop_resumes(network, graph, capsys):
     """100 Hz on a clean link, the SAS host's link cut for 1 s (within the 2 s participant
     lease: the peers keep their matches, the plant's writers keep the SAS's backlog): the
@@ -382,10 +168,10 @@ def test_realtime_link_cut_watchdog_engages_and_loop_resumes(network, graph, cap
                       f"watchdog_steps:={watchdog}", "departure.alpha:=1e6",
                       "departure.q:=1e6", "departure.z_t:=1e6")
     graph.wait(lambda: graph.progress() >= 199, 60.0, "the realtime loop did not start")
-    cuts = _cut_sas(network, (1.0,), settle=1.0)
+    cuts = cut_sas(network, (1.0,), settle=1.0)
     flight = graph.finish(timeout=60.0)
     assert int(flight.plant["step"]) == round(seconds / dt), flight.plant["departed"]
-    ((length, detected, back),) = _detection_and_resume(flight, cuts, "SAS silent")
+    ((length, detected, back),) = detection_and_resume(flight, cuts, "SAS silent")
     # The watchdog's bound: watchdog_steps ticks without surfaces, counted from the last tick
     # whose surfaces came in before the cut, plus the scheduling of a loaded machine.
     bound = (watchdog + 1) * dt
@@ -410,20 +196,24 @@ def test_lockstep_link_cut_watchdog_engages_and_loop_resumes(network, graph, cap
     graph.start_peers(timeout=120.0)
     graph.start_plant(f"duration:={n * 0.001}", f"lockstep_timeout:={timeout}")
     graph.wait(lambda: graph.progress() >= 499, 60.0, "the lockstep loop did not start")
-    cuts = _cut_sas(network, (1.0, 3.0), settle=1.0)
+    cuts = cut_sas(network, (1.0, 3.0), settle=1.0)
     flight = graph.finish(timeout=120.0)
     k = np.array(sorted(flight.states)) // 1_000_000
     assert np.array_equal(k, np.arange(n + 1)), f"{len(k)} distinct states of {n + 1}"
-    times = _detection_and_resume(flight, cuts, "lockstep timeout: no surfaces")
+    times = detection_and_resume(flight, cuts, "lockstep timeout: no surfaces")
     x = np.array([flight.states[t] for t in sorted(flight.states)])
     differ = np.nonzero(np.any(x != offline_states(n), axis=1))[0]
+    # The step in flight at each cut: the one the plant's lockstep timeouts name.
+    stuck = [min(int(m.group(1)) for m in (re.search(r"\(step (\d+)\)", line.text)
+                                           for line in flight.log("plant", "lockstep timeout")
+                                           if c.cut <= line.time <= c.restored) if m)
+             for c in cuts]
     # Through the cut within the lease the flight is the offline loop's: every sample was
-    # repaired. Beyond the lease the SAS has dropped the gust node (and the plant) for dead
-    # and answered the step in flight with theta_c = 0, as a dead gust node asks for.
-    at_long_cut = max(t for t, arrived in flight.arrival.items()
-                      if arrived <= cuts[1].cut_monotonic) // 1_000_000
+    # repaired. Beyond the lease the SAS drops the gust node (and the plant) for dead; it
+    # answers the step in flight with theta_c = 0 when that step reaches it before the gust
+    # node is rediscovered, as it does for a dead gust node.
     first_off = int(k[differ[0]]) if differ.size else n + 1
-    assert first_off > at_long_cut, (first_off, at_long_cut)
+    assert first_off > stuck[1], (first_off, stuck)
     # The watchdog timer ticks every min(0.05, lockstep_timeout / 4) s.
     bound = timeout + min(0.05, timeout / 4)
     for length, detected, back in times:
@@ -435,7 +225,7 @@ def test_lockstep_link_cut_watchdog_engages_and_loop_resumes(network, graph, cap
             f"{bound * 1e3:.0f} ms + 50 ms), loop resumed {back * 1e3:.0f} ms after the link "
             f"came back" for length, detected, back in times)
             + f"; {n} steps, none lost; bit-identical to the offline loop through the 1 s cut"
-            + ("and the 3 s cut" if differ.size == 0 else
-               f", off it from step {first_off} (the 3 s cut began at step {at_long_cut}; "
+            + (" and the 3 s cut" if differ.size == 0 else
+               f", off it from step {first_off} (step {stuck[1]} was in flight at the 3 s cut; "
                f"SAS command losses {flight.diagnostics['fsw_sas']['command_losses']}, plant "
                f"gust losses {flight.plant['gust_losses']})"))
