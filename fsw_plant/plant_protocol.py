@@ -24,12 +24,15 @@ the surfaces stamped t_k have arrived and, if a gust publisher exists, the gust 
 samples with other stamps are rejected (``past`` / ``future``). No surfaces within
 ``lockstep_timeout`` s of wall time: lockstep timeout (ERROR), the failsafe surfaces are held
 and sample k is published again every ``lockstep_timeout`` s until a SAS answers (the time
-reported is the time since sample k was first published). Surfaces in but no gust after
-``gust_timeout`` s: while a gust publisher is still matched the gust is late, not lost, and the
-plant keeps waiting (republishing sample k every ``lockstep_timeout`` s, which also serves a
-gust node that joined late); once no gust publisher is left (a killed node's endpoints vanish
-when its DDS participant's lease expires), the step is flown with no gust and the plant stops
-waiting for gusts until one arrives again (WARN). A late sample therefore never changes the
+reported is the time since sample k was first published). Step 0 waits up to ``join_grace`` s
+for a gust publisher to appear (a gust node started with the plant flies from step 0).
+Surfaces in but no gust after ``gust_timeout`` s: while a gust publisher is still matched the
+gust is late, not lost, and the plant keeps waiting (republishing sample k every
+``lockstep_timeout`` s, which also serves a gust node that joined late); once no gust
+publisher is left (a killed node's endpoints vanish when its DDS participant's lease expires),
+the step is flown with no gust and the plant stops waiting for gusts until one arrives again
+(WARN). A gust node that joins (or comes back) after the start is waited for from the step
+after its first answer. A late sample therefore never changes the
 flight; only a dead peer does.
 
 Realtime (``mode = realtime``): after the same start, every tick advances with the surfaces
@@ -58,6 +61,10 @@ from fsw_plant.sampled_plant import SURFACE_COLUMNS, SampledPlant
 MODES = ("lockstep", "realtime")
 #: Wall time between the plant's INFO status lines (waiting for peers, then running), s.
 STATUS_PERIOD_S = 5.0
+#: While no answer to step 0 has come, step 0 is published again this often (a peer that
+#: matched just after it went out gets it), s; after ``lockstep_timeout`` + STATUS_PERIOD_S
+#: without an answer it is a lockstep timeout like any other.
+START_REPUBLISH_S = 0.25
 FAILSAFES = ("hold", "neutral")
 SURFACES_TOPIC = "/fsw/surfaces"
 GUST_TOPIC = "/fsw/gust"
@@ -66,12 +73,15 @@ _SURFACE_INDEX = {name: i for i, name in enumerate(SURFACES)}
 
 @dataclass(frozen=True)
 class PlantSettings:
-    """Protocol settings: ``mode``, wall-time timeouts (s), ``watchdog_steps`` (ticks),
-    ``failsafe``, ``start_delay`` (s wall) and ``duration_ns`` (sim time, 0 = forever)."""
+    """Protocol settings: ``mode``, wall-time timeouts (s), ``join_grace`` (s wall: step 0
+    waits this long for a gust publisher to appear, so that a gust node started with the plant
+    flies from step 0), ``watchdog_steps`` (ticks), ``failsafe``, ``start_delay`` (s wall) and
+    ``duration_ns`` (sim time, 0 = forever)."""
 
     mode: str = "lockstep"
     lockstep_timeout: float = 1.0
     gust_timeout: float = 0.5
+    join_grace: float = 1.0
     watchdog_steps: int = 3
     failsafe: str = "hold"
     start_delay: float = 0.2
@@ -133,23 +143,32 @@ class PlantProtocol:
     def __init__(self, plant: SampledPlant, settings: PlantSettings,
                  clock: Callable[[], float], missing_peers: Callable[[], list[str]],
                  gust_source: Callable[[], bool],
-                 peers: Callable[[], str] = lambda: "") -> None:
+                 peers: Callable[[], str] = lambda: "",
+                 publishers: Callable[[str], list[str]] = lambda topic: []) -> None:
         self.plant, self.settings = plant, settings
         self.clock, self.missing_peers, self.gust_source = clock, missing_peers, gust_source
-        self.peers = peers
+        self.peers, self.publishers = peers, publishers
+        # One answer per step: what the last step flew on, by topic, and while two sources
+        # answer, the distinct answers to the current step.
+        self._flown: dict[str, tuple[int, tuple]] = {}
+        self.ambiguous = ""
+        self._answers: dict[str, set[tuple]] = {SURFACES_TOPIC: set(), GUST_TOPIC: set()}
+        self._conflict: dict[str, int] = {}
         self.dt_ns = round(plant.dt * 1e9)
         now = clock()
         self.started = self.finished = False
         self.started_at = self.finished_at = now
         self._created = now
         self._waiting_for: tuple[str, ...] = ()
-        self._status_at = now
+        self._status_at = self._start_said = now
         self._status_k = 0
         self._ready_since: float | None = None
         self._last_publish = self._step_since = now
         self._published_at: dict[int, float] = {}
         self._surfaces: np.ndarray | None = None
         self._gust: float | None = None
+        self._surface_answer: tuple = ()
+        self._gust_answer: float | None = None
         self.timeouts = self.missed = self.late = self._missed_in_row = 0
         self.latencies = LatencyHistogram()
         self.rejections = RejectionLog((SURFACES_TOPIC, GUST_TOPIC))
@@ -204,12 +223,47 @@ class PlantProtocol:
                 return []
             self._surfaces = self._surface_vector(names, values)
             return []
+        answer = (tuple(names), tuple(values))
+        second = self._second_answer(SURFACES_TOPIC, t_ns, answer)
+        if second is not None:
+            return second
         problem = lockstep_stamp(t_ns, self.t_ns)
         if problem is not None:
             return self.reject(SURFACES_TOPIC, problem)
+        if self.ambiguous:
+            self._answers[SURFACES_TOPIC].add(answer)
+            return []
         actions = self._recover() if self.failsafe_active else []
         self._surfaces = self._surface_vector(names, values)
+        self._surface_answer = answer
         return actions + self._try_advance()
+
+    def _second_answer(self, topic: str, t_ns: int, answer: tuple) -> list[Action] | None:
+        """None, or what to do with an answer for the step just flown: the same answer again
+        (to a step published again) is dropped quietly; a different one is refused as past
+        (a stray sample), and when the next step gets a different second answer too, a second
+        source answers on ``topic``: lockstep stops advancing until one is left."""
+        flown = self._flown.get(topic)
+        if flown is None or flown[0] != t_ns:
+            return None
+        if flown[1] == answer:
+            return []
+        if self.ambiguous:
+            return []
+        step = t_ns // self.dt_ns
+        repeated = self._conflict.get(topic) == step - 1
+        self._conflict[topic] = step
+        if not repeated:
+            problem = lockstep_stamp(t_ns, self.t_ns)
+            return self.reject(topic, Rejection("past", f"{problem.reason if problem else ''}; "
+                                                "it differs from the answer flown (a second "
+                                                "source?)"))
+        names = self.publishers(topic)
+        self.ambiguous = (f"two sources answer on {topic}: step {self.k - 1} got two different "
+                          f"answers; publishers {', '.join(names) or 'unknown'}; lockstep holds "
+                          f"step {self.k} until one source is left")
+        self._answers = {SURFACES_TOPIC: set(), GUST_TOPIC: set()}
+        return [Log("error", self.ambiguous), Report()]
 
     def on_gust(self, sec: int, nanosec: int, gust_ft_s: float) -> list[Action]:
         """A well-formed gust sample (vertical gust, ft/s, positive up)."""
@@ -217,17 +271,26 @@ class PlantProtocol:
             return []
         t_ns = stamp_to_ns(sec, nanosec)
         actions: list[Action] = []
-        if not isinstance(t_ns, Rejection) and self.gust_lost and t_ns < self.t_ns:
-            # A restarted gust node answers a step the plant already flew without gust: the
-            # source is back (not a bad sample); the next step waits for its gust again.
-            self.gust_lost = False
-            return [Log("info", f"gust back at step {self.k}")]
+        if not isinstance(t_ns, Rejection) and t_ns < self.t_ns and (
+                self.gust_lost or not self._gust_known):
+            # A gust node that joined (or came back) answers a step the plant already flew
+            # without gust: not a bad sample; the next step waits for its gust.
+            self.gust_lost, self._gust_known = False, True
+            return [Log("info", f"a gust source joined at step {self.k}")]
         if not isinstance(t_ns, Rejection) and self.settings.mode == "lockstep" \
                 and self.started:
+            second = self._second_answer(GUST_TOPIC, t_ns, gust_ft_s)
+            if second is not None:
+                return second
             problem = lockstep_stamp(t_ns, self.t_ns)
             t_ns = t_ns if problem is None else problem
         if isinstance(t_ns, Rejection):
             return self.reject(GUST_TOPIC, t_ns)
+        if self.settings.mode == "lockstep" and self.started:
+            if self.ambiguous:
+                self._answers[GUST_TOPIC].add(gust_ft_s)
+                return []
+            self._gust_answer = gust_ft_s
         self._gust_known = True
         if self.gust_lost:
             self.gust_lost = False
@@ -296,6 +359,8 @@ class PlantProtocol:
         now = self.clock()
         actions = self._status(now)
         waited = now - self._step_since
+        if self.ambiguous:
+            return actions + self._resolve(now)
         if self._surfaces is not None:
             if waited < self.settings.gust_timeout:
                 return actions
@@ -307,6 +372,16 @@ class PlantProtocol:
             return [*actions, Log("info", f"gust for t = {self.t_ns * 1e-9:.6f} s late by "
                                           f"{waited:.3f} s (its publisher is alive): step "
                                           f"{self.k} published again"), self._publish(again=True)]
+        if self.k == 0 and not self.recoveries and not self.failsafe_active:
+            # Starting: a SAS or gust node that matched after step 0 went out gets it again.
+            if now - self._last_publish < START_REPUBLISH_S:
+                return actions
+            if now - self._start_said >= STATUS_PERIOD_S:
+                self._start_said = now
+                actions.append(Log("info", f"no answer to step 0 yet after {waited:.1f} s: "
+                                           f"publishing it again every {START_REPUBLISH_S:g} s"))
+            if waited < self.settings.lockstep_timeout + STATUS_PERIOD_S:
+                return [*actions, self._publish(again=True)]
         if now - self._last_publish < self.settings.lockstep_timeout:
             return actions
         self.timeouts += 1
@@ -314,6 +389,24 @@ class PlantProtocol:
                                f"{self.t_ns * 1e-9:.6f} s (step {self.k}) after {waited:.3f} s")
         return [*actions, Log("error", self.timeout_reason),
                 *self._enter_failsafe(self.timeout_reason), Report(), self._publish(again=True)]
+
+    def _resolve(self, now: float) -> list[Action]:
+        """While two sources answer: every ``lockstep_timeout`` s, fly the step if the answers
+        since the last publish agree (one source left), else publish the step again."""
+        if now - self._last_publish < self.settings.lockstep_timeout:
+            return []
+        surfaces, gusts = self._answers[SURFACES_TOPIC], self._answers[GUST_TOPIC]
+        self._answers = {SURFACES_TOPIC: set(), GUST_TOPIC: set()}
+        if len(surfaces) != 1 or len(gusts) > 1:
+            return [self._publish(again=True)]
+        self.ambiguous = ""
+        names, values = next(iter(surfaces))
+        self._surfaces = self._surface_vector(names, values)
+        self._surface_answer = (names, values)
+        if gusts:
+            self._gust = self._gust_answer = next(iter(gusts))
+        return [Log("info", f"one source answers again: lockstep goes on from step {self.k}"),
+                *self._try_advance()]
 
     def _try_advance(self) -> list[Action]:
         if self._surfaces is None:
@@ -323,6 +416,8 @@ class PlantProtocol:
             if not self.gust_lost and self.gust_source():
                 self._gust_known = True
                 return []
+            if self.k == 0 and self.clock() - self._step_since < self.settings.join_grace:
+                return []            # a gust node starting with the plant may appear yet
             if self._gust_known and not self.gust_lost:
                 self.gust_lost = True
                 self.gust_losses += 1
@@ -331,7 +426,10 @@ class PlantProtocol:
                                               "until one arrives"))
             self._gust = 0.0
         surfaces, gust = self._surfaces, self._gust
-        self._surfaces = self._gust = None
+        self._flown = {SURFACES_TOPIC: (self.t_ns, self._surface_answer)}
+        if self._gust_answer is not None:
+            self._flown[GUST_TOPIC] = (self.t_ns, self._gust_answer)
+        self._surfaces = self._gust = self._gust_answer = None
         return actions + self._advance(surfaces, gust)
 
     # -- realtime --------------------------------------------------------------------------
@@ -419,6 +517,8 @@ class PlantProtocol:
         interval for the counts that say WARN once."""
         if self.departed:
             level, message = "error", self.departed
+        elif self.ambiguous:
+            level, message = "error", self.ambiguous
         elif self.failsafe_active:
             level, message = "error", f"failsafe {self.settings.failsafe}: {self.timeout_reason}"
         elif self.timeouts and not self.recoveries:
@@ -453,6 +553,7 @@ class PlantProtocol:
             "finished": self.finished, "failsafe_active": self.failsafe_active,
             "failsafe_recoveries": len(self.recoveries), "gust_lost": self.gust_lost,
             "gust_losses": self.gust_losses, "departed": self.departed or "no",
+            "ambiguous_sources": self.ambiguous or "no",
             "limits_enabled": self.plant.limits is not None,
             "position_limited_steps": self.position_limited_steps,
             "rate_limited_steps": self.rate_limited_steps,
