@@ -83,17 +83,27 @@ class Flight:
 class HostGraph:
     """The graph's processes on the test hosts: probe (plant host), SAS, gust node, plant.
 
+    ``transports``: Fast DDS's built-in transports (``FASTDDS_BUILTIN_TRANSPORTS``; None:
+    its default, shared memory and UDPv4, as processes on one real host use them).
+    ``static_peers``: every host's address in ``ROS_STATIC_PEERS`` (discovery by unicast to
+    them, for networks that filter multicast).
+
     Every process writes its output to a file in ``directory``; ``close`` stops them all
     (SIGINT, then SIGKILL after 5 s) and reads their logs.
     """
 
-    def __init__(self, net: TestNetwork, directory: Path, domain: int) -> None:
+    def __init__(self, net: TestNetwork, directory: Path, domain: int,
+                 transports: str | None = "UDPv4", static_peers: bool = False) -> None:
         self.net, self.directory = net, directory
         self.env = {**os.environ, "ROS_DOMAIN_ID": str(domain),
-                    "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET",
-                    "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4", "PYTHONPATH": str(REPO),
+                    "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET", "PYTHONPATH": str(REPO),
                     "RCUTILS_CONSOLE_OUTPUT_FORMAT": LOG_FORMAT}
         self.env.pop("ROS_STATIC_PEERS", None)
+        self.env.pop("FASTDDS_BUILTIN_TRANSPORTS", None)
+        if transports is not None:
+            self.env["FASTDDS_BUILTIN_TRANSPORTS"] = transports
+        if static_peers:
+            self.env["ROS_STATIC_PEERS"] = ";".join(net.addresses.values())
         self.procs: dict[str, subprocess.Popen] = {}
         self.output = directory / "probe.json"
 
@@ -147,18 +157,21 @@ class HostGraph:
                 raise HostGraphError(f"{what} within {timeout:g} s\n{self.tails()}")
             time.sleep(0.02)
 
-    def finish(self, timeout: float) -> Flight:
-        """Wait for the probe to see the plant finish; stop everything; the record."""
+    def finish(self, timeout: float, require_end: bool = True) -> Flight:
+        """Wait for the probe to end (it ends when the plant reports that it finished, or at
+        its own timeout); stop everything; the record. With ``require_end`` a probe that did
+        not see the plant finish is an error; without, the record holds what arrived."""
         probe = self.procs["probe"]
-        self.wait(lambda: probe.poll() is not None, timeout, "the plant did not finish")
-        if probe.returncode != 0:
+        self.wait(lambda: probe.poll() is not None, timeout, "the probe did not end")
+        if require_end and probe.returncode != 0:
             raise HostGraphError(f"the probe did not see the plant finish\n{self.tails()}")
         record = json.loads(self.output.read_text())
         states: dict[int, list[float]] = {}
         arrival: dict[int, float] = {}
         for t_ns, x, received in record["states"]:
             if t_ns in states:
-                assert states[t_ns] == x, f"state {t_ns} ns published twice, differently"
+                if states[t_ns] != x:
+                    raise HostGraphError(f"state {t_ns} ns published twice, differently")
             else:
                 states[t_ns], arrival[t_ns] = x, received
         diagnostics = self.last_diagnostics()

@@ -32,6 +32,8 @@ SUBNET_PREFIX = "198.18.0."
 SUBNET_BITS = 24
 #: nftables table of the loss rule, in each host namespace.
 LOSS_TABLE = "fsw_loss"
+#: nftables table of the multicast block, in each host namespace.
+MULTICAST_TABLE = "fsw_no_multicast"
 
 
 def _run(argv: Sequence[str], timeout: float = 10.0) -> subprocess.CompletedProcess:
@@ -167,12 +169,34 @@ class TestNetwork:
             if done.returncode != 0:
                 raise RuntimeError(f"nft in {ns}: {done.stderr.strip()}")
 
-    def dropped(self) -> int:
-        """Packets the loss rules have dropped so far, all hosts (since ``set_loss``)."""
+    def block_multicast(self, block: bool) -> None:
+        """Drop (or stop dropping) every multicast packet the hosts send on their links, as a
+        network that filters multicast does: discovery then needs static peers."""
+        for ns in self.namespaces.values():
+            subprocess.run(["ip", "netns", "exec", ns, "nft", "delete", "table", "inet",
+                            MULTICAST_TABLE], capture_output=True, timeout=10.0)
+            if not block:
+                continue
+            rules = (f"table inet {MULTICAST_TABLE} {{\n"
+                     "  chain out {\n"
+                     "    type filter hook output priority 0; policy accept;\n"
+                     "    oifname != \"lo\" ip daddr 224.0.0.0/4 counter drop\n"
+                     "  }\n"
+                     "}\n")
+            done = subprocess.run(["ip", "netns", "exec", ns, "nft", "-f", "-"], input=rules,
+                                  capture_output=True, text=True, timeout=10.0)
+            if done.returncode != 0:
+                raise RuntimeError(f"nft in {ns}: {done.stderr.strip()}")
+
+    def dropped(self, table: str = LOSS_TABLE) -> int:
+        """Packets the loss rules (or, with ``MULTICAST_TABLE``, the multicast block) have
+        dropped so far, all hosts (since they were set)."""
         total = 0
         for ns in self.namespaces.values():
             listed = subprocess.run(["ip", "netns", "exec", ns, "nft", "list", "table", "inet",
-                                     LOSS_TABLE], capture_output=True, text=True, timeout=10.0)
+                                     table], capture_output=True, text=True, timeout=10.0)
+            if listed.returncode != 0:
+                continue
             words = listed.stdout.split()
             total += sum(int(words[i + 1]) for i, w in enumerate(words[:-1]) if w == "packets")
         return total
@@ -184,6 +208,19 @@ class TestNetwork:
     def restore(self, role: str) -> None:
         """Set the bridge port of ``role`` up again."""
         _run(["ip", "-n", self.switch, "link", "set", role, "up"])
+
+    def pin_neighbours(self) -> None:
+        """Give every host permanent neighbour (ARP) entries for the others, so that a link
+        that comes back up does not wait for address resolution."""
+        macs = {}
+        for role, ns in self.namespaces.items():
+            shown = _run(["ip", "-n", ns, "link", "show", "eth0"]).stdout
+            macs[role] = shown.split("link/ether ")[1].split()[0]
+        for role, ns in self.namespaces.items():
+            for other, address in self.addresses.items():
+                if other != role:
+                    _run(["ip", "-n", ns, "neigh", "replace", address, "lladdr", macs[other],
+                          "dev", "eth0", "nud", "permanent"])
 
     def packets(self, role: str) -> tuple[int, int]:
         """(received, sent) packets on the host's ``eth0`` so far."""

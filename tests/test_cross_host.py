@@ -49,7 +49,7 @@ from host_graph import (
     detection_and_resume,
     offline_states,
 )
-from netns import TestNetwork, namespaces_unavailable, nftables_unavailable
+from netns import MULTICAST_TABLE, TestNetwork, namespaces_unavailable, nftables_unavailable
 
 #: Lockstep steps per loss condition (dt = 1 ms).
 LOCKSTEP_STEPS = {0: 2000, 5: 2000, 20: 1000}
@@ -127,6 +127,29 @@ def test_lockstep_across_hosts_is_bit_identical(request, network, graph, loss, c
               f"{rate:5.0f} steps/s, bit-identical to the offline loop; {dropped} packets "
               f"dropped, {republished} steps republished, lockstep timeouts "
               f"{flight.plant['lockstep_timeouts']}")
+
+
+def test_lockstep_with_static_peers_and_no_multicast(lossy, tmp_path, ros_domain, capsys):
+    """A network that filters multicast: every multicast packet the hosts send is dropped,
+    discovery goes by unicast to ``ROS_STATIC_PEERS``; the loop is the offline loop's."""
+    n = 1000
+    lossy.block_multicast(True)
+    graph = HostGraph(lossy, tmp_path, ros_domain, static_peers=True)
+    try:
+        graph.start_peers(timeout=120.0)
+        graph.start_plant(f"duration:={n * 0.001}")
+        flight = graph.finish(timeout=120.0)
+        multicast = lossy.dropped(MULTICAST_TABLE)
+    finally:
+        graph.close()
+        lossy.block_multicast(False)
+    assert multicast > 0, "no multicast was sent: the block tested nothing"
+    x = np.array([flight.states[t] for t in sorted(flight.states)])
+    assert len(x) == n + 1 and np.array_equal(x, offline_states(n))
+    with capsys.disabled():
+        print(f"\nlockstep across 3 hosts, multicast dropped, ROS_STATIC_PEERS: {n} steps, "
+              f"{flight.steps_per_second():.0f} steps/s, bit-identical to the offline loop; "
+              f"{multicast} multicast packets dropped")
 
 
 def test_realtime_on_a_lossy_link(lossy, graph, capsys):
