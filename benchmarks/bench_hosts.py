@@ -2,7 +2,7 @@
 
     sudo python benchmarks/bench_hosts.py [--steps 2000] [--loss 0,5,20] [--repeats 1]
         [--budget 60] [--realtime-seconds 10] [--rates 100,200] [--realtime-loss 5]
-        [--profiles packaged,defaults] [--skip-cut]
+        [--profiles packaged,defaults] [--sections lockstep,realtime,cut]
 
 Needs root (network namespaces, tests/netns.py) and nftables for the loss. The plant, the
 SAS and the gust node run one per host as in tests/test_cross_host.py (tests/host_graph.py:
@@ -20,7 +20,9 @@ plant host). Prints:
   missed and late samples, failsafe engagements, measurement-to-surface latency;
 - the SAS host's link cut for 1 s in realtime at 100 Hz on a clean link, with the kernel's
   address resolution (ARP) as it is and with permanent neighbour entries: watchdog
-  engagement and resume times.
+  engagement and resume times (``--repeats`` runs each).
+
+Each table is printed as soon as its runs are done.
 """
 
 from __future__ import annotations
@@ -37,7 +39,14 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from host_graph import Flight, HostGraph, cut_sas, detection_and_resume, offline_states
+from host_graph import (
+    Flight,
+    HostGraph,
+    HostGraphError,
+    cut_sas,
+    detection_and_resume,
+    offline_states,
+)
 from netns import TestNetwork, namespaces_unavailable, nftables_unavailable
 
 from fsw_plant.contract.runtime import DDS_PROFILE_VARIABLE, dds_profile
@@ -113,7 +122,7 @@ def cut(net: TestNetwork, directory: Path) -> tuple[float, float]:
     graph = HostGraph(net, directory, DOMAIN)
     try:
         graph.start_peers(timeout=120.0, sas=("dt:=0.01",), gust=("dt:=0.01",))
-        graph.start_plant("mode:=realtime", "dt:=0.01", "duration:=5.0", "departure.alpha:=1e6",
+        graph.start_plant("mode:=realtime", "dt:=0.01", "duration:=7.0", "departure.alpha:=1e6",
                           "departure.q:=1e6", "departure.z_t:=1e6")
         graph.wait(lambda: graph.progress() >= 199, 60.0, "the realtime loop did not start")
         cuts = cut_sas(net, (1.0,), settle=1.0)
@@ -124,91 +133,107 @@ def cut(net: TestNetwork, directory: Path) -> tuple[float, float]:
     return detected, back
 
 
-def main() -> int:
-    p = argparse.ArgumentParser(description="graph across namespaced test hosts")
-    p.add_argument("--steps", type=int, default=2000)
-    p.add_argument("--loss", default="0,5,20", help="comma-separated % per link")
-    p.add_argument("--repeats", type=int, default=1)
-    p.add_argument("--budget", type=float, default=60.0, help="s wall per lockstep run")
-    p.add_argument("--realtime-seconds", type=float, default=10.0)
-    p.add_argument("--rates", default="100,200", help="comma-separated Hz")
-    p.add_argument("--realtime-loss", type=int, default=5)
-    p.add_argument("--profiles", default="packaged,defaults")
-    p.add_argument("--skip-cut", action="store_true")
-    args = p.parse_args()
+def lockstep_section(args: argparse.Namespace, hosts: TestNetwork, one: TestNetwork,
+                     directory: Path) -> None:
     losses = [int(v) for v in args.loss.split(",")]
-    rates = [float(v) for v in args.rates.split(",")]
-    profiles = args.profiles.split(",")
-    if args.steps < 1 or args.repeats < 1 or args.budget <= 0 or args.realtime_seconds <= 0:
-        p.error("--steps, --repeats, --budget and --realtime-seconds must be positive")
-    reason = namespaces_unavailable() or (nftables_unavailable() if any(losses) else None)
-    if reason is not None:
-        print(f"bench_hosts: {reason}", file=sys.stderr)
-        return 2
-    tag = f"fswb{os.getpid()}"
-    hosts, one = TestNetwork(("plant", "sas", "gust"), tag=tag), OneHost(f"{tag}x")
     rows = []
-    with tempfile.TemporaryDirectory() as tmp:
-        try:
-            hosts.create()
-            one.create()
-            for name in profiles:
-                os.environ[DDS_PROFILE_VARIABLE] = profile_file(name)
-                row = [name]
-                for loss in [None, *losses]:
-                    runs = []
-                    for r in range(args.repeats):
-                        where = "one host" if loss is None else f"3 hosts, {loss} % loss"
-                        print(f"lockstep {name}, {where}: run {r + 1}", file=sys.stderr,
-                              flush=True)
-                        hosts.set_loss(loss or 0)
-                        runs.append(lockstep(one if loss is None else hosts, Path(tmp),
-                                             args.steps, args.budget,
-                                             None if loss is None else "UDPv4"))
-                    rate = statistics.median(run[0] for run in runs)
-                    mark = "" if all(run[1] for run in runs) else "*"
-                    same = "=" if all(run[2] for run in runs) else "!"
-                    row.append(f"{rate:7.0f}{mark}{same}")
-                rows.append(row)
-            os.environ[DDS_PROFILE_VARIABLE] = dds_profile()
-            realtime_rows = []
-            hosts.set_loss(args.realtime_loss)
-            for rate in rates:
-                print(f"realtime {rate:g} Hz", file=sys.stderr, flush=True)
-                v = realtime(hosts, Path(tmp), rate, args.realtime_seconds).plant
-                realtime_rows.append((rate, v))
-            hosts.set_loss(0)
-            cuts = []
-            if not args.skip_cut:
-                print("link cut", file=sys.stderr, flush=True)
-                cuts.append(("kernel ARP", *cut(hosts, Path(tmp))))
-                hosts.pin_neighbours()
-                cuts.append(("permanent neighbours", *cut(hosts, Path(tmp))))
-        finally:
-            hosts.delete()
-            one.delete()
+    for name in args.profiles.split(","):
+        os.environ[DDS_PROFILE_VARIABLE] = profile_file(name)
+        row = [name]
+        for loss in [None, *losses]:
+            runs = []
+            for r in range(args.repeats):
+                where = "one host" if loss is None else f"3 hosts, {loss} % loss"
+                print(f"lockstep {name}, {where}: run {r + 1}", file=sys.stderr, flush=True)
+                hosts.set_loss(loss or 0)
+                runs.append(lockstep(one if loss is None else hosts, directory, args.steps,
+                                     args.budget, None if loss is None else "UDPv4"))
+            rate = statistics.median(run[0] for run in runs)
+            mark = "" if all(run[1] for run in runs) else "*"
+            same = "=" if all(run[2] for run in runs) else "!"
+            row.append(f"{rate:7.1f}{mark}{same}")
+        rows.append(row)
+    hosts.set_loss(0)
+    os.environ[DDS_PROFILE_VARIABLE] = dds_profile()
     print(f"\nlockstep, {args.steps} steps of 1 ms, steps/s (median of {args.repeats}; "
           f"* = cut short at {args.budget:g} s, rate over the steps flown; = bit-identical "
           f"to the offline loop, ! not)")
     head = ["profile", "one host", *(f"3 hosts {loss} %" for loss in losses)]
     print("  " + " ".join(f"{h:>14s}" for h in head))
     for row in rows:
-        print("  " + " ".join(f"{c:>14s}" for c in row))
+        print("  " + " ".join(f"{c:>14s}" for c in row), flush=True)
+
+
+def realtime_section(args: argparse.Namespace, hosts: TestNetwork, directory: Path) -> None:
+    hosts.set_loss(args.realtime_loss)
     print(f"\nrealtime, 3 hosts, {args.realtime_loss} % loss on every link, "
           f"{args.realtime_seconds:g} s, packaged profile")
     print(f"  {'rate':>6s} {'ticks':>6s} {'missed':>7s} {'late':>6s} {'failsafe':>9s} "
-          f"{'latency median':>15s} {'p99':>8s} {'max':>8s}")
-    for rate, v in realtime_rows:
+          f"{'latency median':>15s} {'p99':>8s} {'max':>8s}", flush=True)
+    for rate in (float(v) for v in args.rates.split(",")):
+        print(f"realtime {rate:g} Hz", file=sys.stderr, flush=True)
+        v = realtime(hosts, directory, rate, args.realtime_seconds).plant
         print(f"  {rate:4.0f}Hz {v['step']:>6s} {v['missed_samples']:>7s} "
               f"{v['late_samples']:>6s} {v['failsafe_recoveries']:>9s} "
               f"{float(v['latency_median_s']) * 1e3:12.2f} ms "
               f"{float(v['latency_p99_s']) * 1e3:5.1f} ms "
-              f"{float(v['latency_max_s']) * 1e3:5.0f} ms")
-    if cuts:
-        print("\nSAS host's link cut for 1 s, realtime 100 Hz, clean link (watchdog 3 ticks)")
-        for name, detected, back in cuts:
-            print(f"  {name:22s} failsafe {detected * 1e3:4.0f} ms after the cut, loop resumed "
-                  f"{back * 1e3:4.0f} ms after the link came back")
+              f"{float(v['latency_max_s']) * 1e3:5.0f} ms", flush=True)
+    hosts.set_loss(0)
+
+
+def cut_section(args: argparse.Namespace, hosts: TestNetwork, directory: Path) -> None:
+    print("\nSAS host's link cut for 1 s, realtime 100 Hz, clean link (watchdog 3 ticks)",
+          flush=True)
+    for name in ("kernel ARP", "permanent neighbours"):
+        if name == "permanent neighbours":
+            hosts.pin_neighbours()
+        for r in range(args.repeats):
+            print(f"link cut, {name}: run {r + 1}", file=sys.stderr, flush=True)
+            try:
+                detected, back = cut(hosts, directory)
+            except HostGraphError as err:
+                print(f"  {name:22s} {str(err).splitlines()[0]}", flush=True)
+                continue
+            print(f"  {name:22s} failsafe {detected * 1e3:4.0f} ms after the cut, loop "
+                  f"resumed {back * 1e3:4.0f} ms after the link came back", flush=True)
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description="graph across namespaced test hosts")
+    p.add_argument("--steps", type=int, default=2000)
+    p.add_argument("--loss", default="0,5,20", help="comma-separated %% per link")
+    p.add_argument("--repeats", type=int, default=1)
+    p.add_argument("--budget", type=float, default=60.0, help="s wall per lockstep run")
+    p.add_argument("--realtime-seconds", type=float, default=10.0)
+    p.add_argument("--rates", default="100,200", help="comma-separated Hz")
+    p.add_argument("--realtime-loss", type=int, default=5)
+    p.add_argument("--profiles", default="packaged,defaults")
+    p.add_argument("--sections", default="lockstep,realtime,cut")
+    args = p.parse_args()
+    sections = set(args.sections.split(","))
+    if args.steps < 1 or args.repeats < 1 or args.budget <= 0 or args.realtime_seconds <= 0:
+        p.error("--steps, --repeats, --budget and --realtime-seconds must be positive")
+    if not sections <= {"lockstep", "realtime", "cut"}:
+        p.error("--sections: lockstep, realtime, cut")
+    reason = namespaces_unavailable() or nftables_unavailable()
+    if reason is not None:
+        print(f"bench_hosts: {reason}", file=sys.stderr)
+        return 2
+    tag = f"fswb{os.getpid()}"
+    hosts, one = TestNetwork(("plant", "sas", "gust"), tag=tag), OneHost(f"{tag}x")
+    with tempfile.TemporaryDirectory() as tmp:
+        try:
+            hosts.create()
+            one.create()
+            if "lockstep" in sections:
+                lockstep_section(args, hosts, one, Path(tmp))
+            if "realtime" in sections:
+                realtime_section(args, hosts, Path(tmp))
+            if "cut" in sections:
+                cut_section(args, hosts, Path(tmp))
+        finally:
+            hosts.delete()
+            one.delete()
     return 0
 
 

@@ -258,8 +258,10 @@ def detection_and_resume(flight: Flight, cuts: list[Cut],
     for c in cuts:
         length, cut, restored = c.length, c.cut, c.restored
         engaged = [f.time for f in engaged_lines if cut <= f.time <= restored]
-        assert engaged, f"no watchdog during the {length:g} s cut\n{engaged_lines}"
+        if not engaged:
+            raise HostGraphError(f"no watchdog during the {length:g} s cut")
         resumed = [b.time for b in backs if b.time >= restored]
-        assert resumed, f"the loop did not resume after the {length:g} s cut"
+        if not resumed:
+            raise HostGraphError(f"the loop did not resume after the {length:g} s cut")
         out.append((length, engaged[0] - cut, resumed[0] - restored))
     return out
