@@ -26,8 +26,9 @@ node started with the SAS commands from the first step), unless a newer sample c
 
 Stamps (``fsw_plant.contract.checks.StampTracker``): the first sample may carry any stamp
 >= 0 (a SAS may join a running plant); later samples and commands are refused more than
-``future_horizon`` after the last accepted sample or before it; a repeat of the last stamp is
-answered again.
+``future_horizon`` after the last accepted sample or before it; a repeat of the last answered
+stamp (the plant published the step again) gets the same answer again, without a second pass
+through the law (whose u_{k-1} is the previous answer).
 
 Gains: a new law with the same names as the one in force is blended linearly over
 ``blend_time`` s of sample time, unless no sample has been answered yet; otherwise the switch
@@ -132,6 +133,7 @@ class SasProtocol:
         self._commands: dict[int, float] = {}
         self._pending: tuple[int, int, int, np.ndarray] | None = None
         self._pending_since = 0.0
+        self._last_answer: tuple[int, Answer] | None = None
         self._index: tuple[tuple[str, ...], list[int]] | None = None
         self._limits: tuple[tuple[str, ...], ActuatorLimits | None, ActuatorLimits | None] = (
             (), None, None)
@@ -227,6 +229,11 @@ class SasProtocol:
         if isinstance(verdict, Rejection):
             return self.reject(self.samples_topic, verdict)
         t_ns = verdict
+        if self._last_answer is not None and self._last_answer[0] == t_ns:
+            # The plant published the step again (its answer was lost or late): the same
+            # answer, and u_prev stays u_{k-1}'s successor, not a second pass through the law.
+            self.answered += 1
+            return [self._last_answer[1]]
         for old in [s for s in self._commands if s < t_ns]:
             del self._commands[old]
         y = self._selected(names, values)
@@ -310,7 +317,9 @@ class SasProtocol:
             self._announce = None
             self.law_changes += 1
             actions.append(LawChange(sec, nanosec, target, velocity, blend_time))
-        return [*actions, Answer(sec, nanosec, law.surfaces, u.tolist())]
+        answer = Answer(sec, nanosec, law.surfaces, u.tolist())
+        self._last_answer = (t_ns, answer)
+        return [*actions, answer]
 
     def _limits_of(self, surfaces: tuple[str, ...]) -> ActuatorLimits | None:
         """The settings' actuator limits of ``surfaces`` (cached per surfaces and settings)."""
