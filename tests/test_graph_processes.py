@@ -25,9 +25,9 @@ DURATION = 1.0
 GRAPH = "plant,sas,injector"
 
 
-def _start(node: str, *extra: str) -> subprocess.Popen:
+def _start(node: str, *extra: str, graph: str = GRAPH) -> subprocess.Popen:
     return subprocess.Popen(
-        [sys.executable, "-m", "fsw_bringup_scripts.run", "--nodes", node, "--graph", GRAPH,
+        [sys.executable, "-m", "fsw_bringup_scripts.run", "--nodes", node, "--graph", graph,
          "--design", "flexible", "--gust-pulse", "8.73", "--duration", str(DURATION), *extra],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
@@ -85,7 +85,7 @@ def test_per_process_graph_matches_offline(ros_context, children, capfd):
 @pytest.mark.parametrize("executor", ["events", "single"])
 def test_node_processes_exit_cleanly(ros_context, children, signum, executor):
     for node in ("plant", "sas", "scheduler"):
-        children.append(_start(node, "--executor", executor))
+        children.append(_start(node, "--executor", executor, graph=f"{GRAPH},scheduler"))
     # Signal once every node is up (a signal during the imports ends a process by default).
     watcher = Node("test_watcher", context=ros_context)
     names = {"fsw_plant", "fsw_sas", "fsw_gain_scheduler"}
