@@ -14,7 +14,8 @@ records /fsw/state and the nodes' logs are read. A run passes when
 - no process logged a WARN or an ERROR (a normal bring-up is quiet);
 - every process exits with 0 within 2 s of SIGINT.
 
-Prints one line per run and the summary; exit code 1 if any run failed.
+Prints one line per run and the summary; exit code 1 if any run failed. With ``STRESS_LOGS=1``
+in the environment a failed run's line carries every process's whole log.
 """
 
 from __future__ import annotations
@@ -95,7 +96,11 @@ def one_run(order: list[str], steps: int, reference: np.ndarray, run_id: int) ->
             try:
                 proc.wait(timeout=max(0.0, sent + 2.0 - time.monotonic()) + 0.05)
             except subprocess.TimeoutExpired:
-                slow.append(name)
+                try:
+                    proc.wait(timeout=8.0)
+                    slow.append(f"{name} exited {time.monotonic() - sent:.1f} s after SIGINT")
+                except subprocess.TimeoutExpired:
+                    slow.append(f"{name} did not exit within 10 s")
     finally:
         for name, proc in procs.items():
             if proc.poll() is None:
@@ -111,8 +116,13 @@ def one_run(order: list[str], steps: int, reference: np.ndarray, run_id: int) ->
     distinct = [t for i, t in enumerate(order_seen) if i == 0 or t != order_seen[i - 1]]
     if any(b <= a for a, b in itertools.pairwise(distinct)):
         problems.append("stamps not increasing")
-    if len(states) >= steps:
-        k = np.array(sorted(states)[:steps]) // DT_NS
+    received = np.array(sorted(states)[:steps], dtype=np.int64) // DT_NS
+    missing = sorted(set(range(len(received))) - set(received.tolist()))
+    if missing:
+        problems.append(f"the probe missed {len(missing)} of the first {len(received)} states "
+                        f"(first missing: step {missing[0]})")
+    elif len(states) >= steps:
+        k = received
         x = np.array([states[t] for t in sorted(states)[:steps]])
         error = np.max(np.abs(x - reference[k])) / np.max(np.abs(reference))
         if not error < 1e-9:
@@ -120,9 +130,11 @@ def one_run(order: list[str], steps: int, reference: np.ndarray, run_id: int) ->
     noisy = [f"{name}: {line.strip()[:160]}" for name, text in logs.items()
              for line in text.splitlines() if "[WARN]" in line or "[ERROR]" in line]
     problems += noisy[:3]
-    problems += [f"{name} did not exit within 2 s" for name in slow]
+    if problems and os.environ.get("STRESS_LOGS"):
+        problems += [f"\n--- {name}:\n{text}" for name, text in logs.items()]
+    problems += [f"{what} (bound 2 s)" for what in slow]
     problems += [f"{name} exited {procs[name].returncode}" for name in procs
-                 if procs[name].returncode not in (0, None) and name not in slow]
+                 if procs[name].returncode not in (0, None)]
     return not problems, "; ".join(problems) or "ok"
 
 

@@ -11,7 +11,7 @@ from fsw_plant.actuators import DEFAULT_LIMITS, ActuatorLimits, limit_values_pro
 from fsw_plant.contract.param_spec import ParamSpec
 from fsw_plant.envelope import DepartureBounds
 from fsw_plant.model import VELOCITY_RANGE
-from fsw_plant.plant_protocol import FAILSAFES, MODES, PlantSettings
+from fsw_plant.plant_protocol import FAILSAFES, MODES, START_DELAY_S, PlantSettings
 from fsw_plant.velocity_profile import VelocityProfile
 
 NODE_NAME = "fsw_plant"
@@ -57,8 +57,9 @@ SPECS = (
     ParamSpec("min_state_subscribers", 0, "do not publish step 0 before /fsw/state has this "
               "many subscribers (observers such as a recorder miss nothing)", "", 0, 100,
               read_only=True),
-    ParamSpec("start_delay", 0.2, "wall time between discovering the peers and step 0, so "
-              "that every discovered endpoint is matched", "s", 0.0, 60.0, read_only=True),
+    ParamSpec("start_delay", START_DELAY_S, "wall time between discovering the peers and step "
+              "0, so that endpoints discovered a little later (an observer started before the "
+              "graph) are matched too", "s", 0.0, 60.0, read_only=True),
     ParamSpec("exit_at_end", True, "ask the process to exit when duration is reached or "
               "the plant departs",
               read_only=True),

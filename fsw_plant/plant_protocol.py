@@ -66,6 +66,13 @@ STATUS_PERIOD_S = 5.0
 #: without an answer it is a lockstep timeout like any other.
 START_REPUBLISH_S = 0.25
 FAILSAFES = ("hold", "neutral")
+#: Wall time from "no peer is missing" to step 0, s. A plant started after the rest of the
+#: graph discovers the other processes' endpoints in no fixed order, and an observer's (a
+#: recorder or probe started before the graph) can come after the SAS's and the gust node's:
+#: up to 0.62 s later in 30 four-executable bring-ups beside a busy process
+#: (benchmarks/stress_bringup.py), which lost 27-422 first states to the probe in 3 runs of 30
+#: with 0.2 s and none with 1 s.
+START_DELAY_S = 1.0
 SURFACES_TOPIC = "/fsw/surfaces"
 GUST_TOPIC = "/fsw/gust"
 _SURFACE_INDEX = {name: i for i, name in enumerate(SURFACES)}
@@ -84,7 +91,7 @@ class PlantSettings:
     join_grace: float = 1.0
     watchdog_steps: int = 3
     failsafe: str = "hold"
-    start_delay: float = 0.2
+    start_delay: float = START_DELAY_S
     duration_ns: int = 0
 
     def __post_init__(self) -> None:
