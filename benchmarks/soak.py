@@ -45,7 +45,7 @@ from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
 from fsw_plant.contract import topics  # noqa: E402
-from fsw_plant.contract.runtime import init_context, make_executor  # noqa: E402
+from fsw_plant.contract.runtime import init_context, make_executor, stop_processes  # noqa: E402
 
 DT = 0.001
 #: The processes, their node names on /diagnostics and modules, in start order.
@@ -186,15 +186,7 @@ def main() -> int:
         rss["end"] = {name: rss_mb(proc.pid) for name, proc in procs.items()}
         failed = problems(monitor, steps)
     finally:
-        for proc in procs.values():
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGINT)
-        for proc in procs.values():
-            try:
-                proc.wait(timeout=5.0)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
+        stop_processes(procs.values(), signal.SIGINT, 5.0)
         executor.shutdown(timeout_sec=1.0)
         monitor.destroy_node()
         context.try_shutdown()

@@ -102,18 +102,24 @@ def _writable_dir_problem(directory: Path) -> str:
     return ""
 
 
+def _require_writable_parent(text: str, path: Path, verb: str) -> None:
+    """Raise ``ArgumentTypeError`` ("cannot VERB TEXT: why") unless ``path``'s parent is an
+    existing directory this process can write in."""
+    if not path.parent.is_dir():
+        raise argparse.ArgumentTypeError(f"cannot {verb} {text}: {path.parent} is not an "
+                                         "existing directory")
+    problem = _writable_dir_problem(path.parent)
+    if problem:
+        raise argparse.ArgumentTypeError(f"cannot {verb} {text}: {problem}")
+
+
 def new_path(text: str) -> Path:
     """argparse type: a path to create (a bag directory): it must not exist yet, and its parent
     must be an existing directory this process can write in."""
     path = Path(text)
     if path.exists() or path.is_symlink():
         raise argparse.ArgumentTypeError(f"{text} exists already; not overwriting")
-    if not path.parent.is_dir():
-        raise argparse.ArgumentTypeError(f"cannot create {text}: {path.parent} is not an "
-                                         "existing directory")
-    problem = _writable_dir_problem(path.parent)
-    if problem:
-        raise argparse.ArgumentTypeError(f"cannot create {text}: {problem}")
+    _require_writable_parent(text, path, "create")
     return path
 
 
@@ -123,12 +129,7 @@ def output_file(text: str) -> Path:
     path = Path(text)
     if path.is_dir():
         raise argparse.ArgumentTypeError(f"{text} is a directory, not a file")
-    if not path.parent.is_dir():
-        raise argparse.ArgumentTypeError(f"cannot write {text}: {path.parent} is not an "
-                                         "existing directory")
-    problem = _writable_dir_problem(path.parent)
-    if problem:
-        raise argparse.ArgumentTypeError(f"cannot write {text}: {problem}")
+    _require_writable_parent(text, path, "write")
     return path
 
 

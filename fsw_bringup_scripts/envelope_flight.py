@@ -85,7 +85,12 @@ def _run_children(scenario: Scenario, flight: str, bag: Path,
     """One process per node, the recorder here; returns when the plant has exited and the
     recorder has taken what the others sent."""
     from fsw_bringup_scripts.record import GRAPH_TOPICS, BagRecorder, open_writer
-    from fsw_plant.contract.runtime import drain_executor, init_context, make_executor
+    from fsw_plant.contract.runtime import (
+        drain_executor,
+        init_context,
+        make_executor,
+        stop_processes,
+    )
     from fsw_plant.contract.topics import AIRSPEED
 
     context = init_context()
@@ -109,15 +114,7 @@ def _run_children(scenario: Scenario, flight: str, bag: Path,
             raise TimeoutError(f"the {flight} flight did not finish within {WALL_TIMEOUT_S:g} s")
         drain_executor(executor, 0.25, lambda: sum(recorder.counts.values()))
     finally:
-        for child in children.values():
-            if child.poll() is None:
-                child.send_signal(signal.SIGTERM)
-        for child in children.values():
-            try:
-                child.wait(timeout=EXIT_TIMEOUT_S)
-            except subprocess.TimeoutExpired:
-                child.kill()
-                child.wait()
+        stop_processes(children.values(), signal.SIGTERM, EXIT_TIMEOUT_S)
         recorder.stop()
         executor.shutdown(timeout_sec=1.0)
         recorder.destroy_node()

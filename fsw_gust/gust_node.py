@@ -227,9 +227,7 @@ class GustNode(Node):
     def _publish_diagnostics(self) -> None:
         level, message = "ok", f"{self.published} samples published"
         if self.rejections.since_report:
-            level = "warn"
-            message = (f"rejected {self.rejections.since_report} samples since the last "
-                       f"report; last: {self.rejections.last}")
+            level, message = "warn", self.rejections.summary()
         elif self.published == 0:
             level = "warn"
             message = "waiting for /clock" if self.realtime else f"waiting for {topics.STATE}"

@@ -33,6 +33,16 @@ def profile_problem(values: list[float]) -> str:
     return ""
 
 
+#: The actuator limits' values, shared with the SAS node (which clips its commands as the plant
+#: does); ``limits.enabled`` is each node's own.
+LIMIT_VALUE_SPECS = (
+    ParamSpec("limits.position", DEFAULT_LIMITS.position.tolist(), "surface position limits "
+              "+- (flaperon, canard)", "rad",
+              check=partial(limit_values_problem, "limits.position")),
+    ParamSpec("limits.rate", DEFAULT_LIMITS.rate.tolist(), "surface rate limits +- "
+              "(flaperon, canard)", "rad/s",
+              check=partial(limit_values_problem, "limits.rate")),
+)
 SPECS = (
     ParamSpec("velocity_ft_s", 1000.0, "true airspeed (the paper's unit); settable at run "
               "time: re-linearized, state kept (not with velocity_profile)", "ft/s",
@@ -79,12 +89,7 @@ SPECS = (
               "neutral (0)", choices=FAILSAFES),
     ParamSpec("limits.enabled", False, "clip the applied surfaces to limits.rate, then "
               "limits.position"),
-    ParamSpec("limits.position", DEFAULT_LIMITS.position.tolist(), "surface position limits "
-              "+- (flaperon, canard)", "rad",
-              check=partial(limit_values_problem, "limits.position")),
-    ParamSpec("limits.rate", DEFAULT_LIMITS.rate.tolist(), "surface rate limits +- "
-              "(flaperon, canard)", "rad/s",
-              check=partial(limit_values_problem, "limits.rate")),
+    *LIMIT_VALUE_SPECS,
     ParamSpec("departure.alpha", _BOUNDS.alpha, "|alpha| beyond which the plant stops "
               "integrating", "rad", 1e-6, 1e6),
     ParamSpec("departure.q", _BOUNDS.q, "|q| beyond which the plant stops integrating",
@@ -112,6 +117,11 @@ def limits(v: dict[str, object]) -> ActuatorLimits | None:
     """The actuator limits the plant applies (None: limits off)."""
     if not v["limits.enabled"]:
         return None
+    return limit_values(v)
+
+
+def limit_values(v: dict[str, object]) -> ActuatorLimits:
+    """The actuator limits set by ``LIMIT_VALUE_SPECS`` (rad, rad/s)."""
     return ActuatorLimits(position=np.array(v["limits.position"]),
                           rate=np.array(v["limits.rate"]))
 

@@ -531,9 +531,7 @@ class PlantProtocol:
         elif self.timeouts and not self.recoveries:
             level, message = "error", self.timeout_reason
         elif self.rejections.since_report:
-            level = "warn"
-            message = (f"rejected {self.rejections.since_report} samples since the last "
-                       f"report; last: {self.rejections.last}")
+            level, message = "warn", self.rejections.summary()
         elif self.limited_since_report:
             level = "warn"
             message = f"actuator limits active on {self.limited_since_report} steps"

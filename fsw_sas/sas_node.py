@@ -20,7 +20,7 @@ design through u0, n_z, theta, q). Parameters: ``specs()`` (``--help`` lists the
 from __future__ import annotations
 
 import time
-from functools import lru_cache, partial
+from functools import lru_cache
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import TwistStamped
@@ -29,7 +29,6 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
-from fsw_plant.actuators import DEFAULT_LIMITS, ActuatorLimits, limit_values_problem
 from fsw_plant.contract import params, topics
 from fsw_plant.contract.checks import (
     Rejection,
@@ -45,6 +44,7 @@ from fsw_plant.contract.units import from_si, to_si
 from fsw_plant.contract.wire import JointStateReader, JointStateWriter, VectorReader, WireError
 from fsw_plant.linear_model import LinearModel, linear_model
 from fsw_plant.model import VELOCITY_RANGE
+from fsw_plant.plant_params import LIMIT_VALUE_SPECS, limit_values
 from fsw_sas.blend import BlendRefusedError, require_stable_blend
 from fsw_sas.control_law import GAIN_PARAMETERS, KNOWN_SIGNALS, ControlLaw, LawError
 from fsw_sas.designs import design_law
@@ -91,12 +91,7 @@ def specs() -> tuple[ParamSpec, ...]:
                   0.1, read_only=True),
         ParamSpec("limits.enabled", False, "clip the commands to limits.rate and "
                   "limits.position as the plant does"),
-        ParamSpec("limits.position", DEFAULT_LIMITS.position.tolist(), "surface position "
-                  "limits +- (flaperon, canard)", "rad",
-                  check=partial(limit_values_problem, "limits.position")),
-        ParamSpec("limits.rate", DEFAULT_LIMITS.rate.tolist(), "surface rate limits +- "
-                  "(flaperon, canard)", "rad/s",
-                  check=partial(limit_values_problem, "limits.rate")),
+        *LIMIT_VALUE_SPECS,
     )
 
 
@@ -108,8 +103,7 @@ def _frozen_plant(velocity_ft_s: float) -> LinearModel:
 def _settings(v: dict[str, object]) -> SasSettings:
     return SasSettings(command_timeout=v["command_timeout"], join_grace=v["join_grace"],
                        blend_time=v["blend_time"],
-                       dt=v["dt"], limits=ActuatorLimits(position=v["limits.position"],
-                                                         rate=v["limits.rate"]),
+                       dt=v["dt"], limits=limit_values(v),
                        clip=v["limits.enabled"], future_horizon=v["future_horizon"])
 
 

@@ -338,9 +338,7 @@ class SasProtocol:
         """(level, message) for the diagnostics; starts a new report interval."""
         level, message = "ok", f"gains: {self.description}"
         if self.rejections.since_report:
-            level = "warn"
-            message = (f"rejected {self.rejections.since_report} samples since the last "
-                       f"report; last: {self.rejections.last}")
+            level, message = "warn", self.rejections.summary()
         elif self.saturated_since_report:
             level = "warn"
             message = f"surface saturation on {self.saturated_since_report} commands"

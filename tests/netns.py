@@ -153,34 +153,25 @@ class TestNetwork:
         """Drop ``percent`` % of every host's outgoing packets on its link (0: none)."""
         if not 0 <= percent <= 100:
             raise ValueError(f"loss must be 0..100 %, got {percent}")
-        for ns in self.namespaces.values():
-            subprocess.run(["ip", "netns", "exec", ns, "nft", "delete", "table", "inet",
-                            LOSS_TABLE], capture_output=True, timeout=10.0)
-            if percent == 0:
-                continue
-            rules = (f"table inet {LOSS_TABLE} {{\n"
-                     "  chain out {\n"
-                     "    type filter hook output priority 0; policy accept;\n"
-                     f"    oifname != \"lo\" numgen random mod 100 < {percent} counter drop\n"
-                     "  }\n"
-                     "}\n")
-            done = subprocess.run(["ip", "netns", "exec", ns, "nft", "-f", "-"], input=rules,
-                                  capture_output=True, text=True, timeout=10.0)
-            if done.returncode != 0:
-                raise RuntimeError(f"nft in {ns}: {done.stderr.strip()}")
+        self._drop_rule(LOSS_TABLE, f"numgen random mod 100 < {percent}" if percent else "")
 
     def block_multicast(self, block: bool) -> None:
         """Drop (or stop dropping) every multicast packet the hosts send on their links, as a
         network that filters multicast does: discovery then needs static peers."""
+        self._drop_rule(MULTICAST_TABLE, "ip daddr 224.0.0.0/4" if block else "")
+
+    def _drop_rule(self, table: str, match: str) -> None:
+        """On every host, replace nftables ``table`` by one output rule that drops the packets
+        matching ``match`` on the host's link ('': remove the table only)."""
         for ns in self.namespaces.values():
             subprocess.run(["ip", "netns", "exec", ns, "nft", "delete", "table", "inet",
-                            MULTICAST_TABLE], capture_output=True, timeout=10.0)
-            if not block:
+                            table], capture_output=True, timeout=10.0)
+            if not match:
                 continue
-            rules = (f"table inet {MULTICAST_TABLE} {{\n"
+            rules = (f"table inet {table} {{\n"
                      "  chain out {\n"
                      "    type filter hook output priority 0; policy accept;\n"
-                     "    oifname != \"lo\" ip daddr 224.0.0.0/4 counter drop\n"
+                     f"    oifname != \"lo\" {match} counter drop\n"
                      "  }\n"
                      "}\n")
             done = subprocess.run(["ip", "netns", "exec", ns, "nft", "-f", "-"], input=rules,

@@ -254,6 +254,10 @@ class RejectionLog:
         """Start a new report interval."""
         self.since_report = 0
 
+    def summary(self) -> str:
+        """The diagnostics message for the rejections since the last report."""
+        return f"rejected {self.since_report} samples since the last report; last: {self.last}"
+
     def values(self) -> dict[str, object]:
         """Diagnostic key/values: total, per topic and kind (non-zero only), last reason."""
         out: dict[str, object] = {"rejected_samples": self.total,

@@ -16,10 +16,11 @@ from __future__ import annotations
 import os
 import re
 import signal
+import subprocess
 import sys
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from importlib import resources
 
 import rclpy
@@ -219,6 +220,22 @@ def drain_executor(executor: Executor, quiet: float,
         now_count = progress() if progress else last
         if now_count != last:
             last, since = now_count, time.monotonic()
+
+
+def stop_processes(processes: Iterable[subprocess.Popen], signum: int,
+                   timeout: float) -> None:
+    """Send ``signum`` to every process still running, then wait for each (at most
+    ``timeout`` s per process) and kill the ones that have not exited."""
+    processes = list(processes)
+    for proc in processes:
+        if proc.poll() is None:
+            proc.send_signal(signum)
+    for proc in processes:
+        try:
+            proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
 
 
 def wait_for_readers(nodes: Sequence[Node], timeout: float = ACK_TIMEOUT_S) -> bool:
