@@ -14,7 +14,9 @@ records /fsw/state and the nodes' logs are read. A run passes when
 - no process logged a WARN or an ERROR (a normal bring-up is quiet);
 - every process exits with 0 within 2 s of SIGINT.
 
-Prints one line per run and the summary; exit code 1 if any run failed. With ``STRESS_LOGS=1``
+Prints one line per run (with the time from the last process's spawn to the probe's first
+state: that process's Python start, discovery and the plant's start gate) and the summary
+(that time's median and range); exit code 1 if any run failed. With ``STRESS_LOGS=1``
 in the environment a failed run's line carries every process's whole log.
 """
 
@@ -69,11 +71,14 @@ def one_run(order: list[str], steps: int, reference: np.ndarray, run_id: int) ->
     executor.add_node(probe)
     states: dict[int, np.ndarray] = {}
     order_seen: list[int] = []
+    first_state: list[float] = []
 
     def on_state(msg: JointState) -> None:
         t = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         states.setdefault(t, from_si(msg.name, msg.position))
         order_seen.append(t)
+        if not first_state:
+            first_state.append(time.monotonic())
 
     probe.create_subscription(JointState, topics.STATE, on_state, topics.DATA_QOS)
     procs: dict[str, subprocess.Popen] = {}
@@ -82,6 +87,7 @@ def one_run(order: list[str], steps: int, reference: np.ndarray, run_id: int) ->
         for name in order:
             procs[name] = subprocess.Popen([executable(name)], stdout=subprocess.PIPE,
                                            stderr=subprocess.PIPE, text=True)
+            last_spawn = time.monotonic()
             deadline = time.monotonic() + 0.3
             while time.monotonic() < deadline:
                 executor.spin_once(timeout_sec=0.02)
@@ -135,7 +141,9 @@ def one_run(order: list[str], steps: int, reference: np.ndarray, run_id: int) ->
     problems += [f"{what} (bound 2 s)" for what in slow]
     problems += [f"{name} exited {procs[name].returncode}" for name in procs
                  if procs[name].returncode not in (0, None)]
-    return not problems, "; ".join(problems) or "ok"
+    start = (f"step 0 {first_state[0] - last_spawn:.2f} s after the last spawn; "
+             if first_state else "")
+    return not problems, start + ("; ".join(problems) or "ok")
 
 
 def main() -> int:
@@ -155,6 +163,7 @@ def main() -> int:
                              f"{args.runs * 30}\nwhile time.monotonic() < t: pass"])
     rng = random.Random(args.seed)
     failures = 0
+    starts: list[float] = []
     try:
         for run in range(1, args.runs + 1):
             order = list(EXECUTABLES)
@@ -164,6 +173,8 @@ def main() -> int:
                 order = [*order[1:], order[0]]
             started = time.monotonic()
             passed, what = one_run(order, args.steps, reference, run)
+            if what.startswith("step 0 "):
+                starts.append(float(what.split()[2]))
             failures += not passed
             took = time.monotonic() - started
             print(f"run {run:3d}  {'pass' if passed else 'FAIL'}  {took:5.1f} s  order "
@@ -173,6 +184,9 @@ def main() -> int:
         busy.wait()
     print(f"\n{args.runs} bring-ups beside a busy process ({args.order} order): "
           f"{failures} failures")
+    if starts:
+        print(f"step 0 after the last spawn: median {np.median(starts):.2f} s, "
+              f"{min(starts):.2f}-{max(starts):.2f} s")
     return 1 if failures else 0
 
 

@@ -1,0 +1,192 @@
+"""Where a lockstep step's time goes, per node and per process: py-spy on the running graph.
+
+    python benchmarks/profile_step.py [--steps 30000] [--window 6] [--rate 250]
+                                      [--layout one|per-node|both]
+
+Runs the bench graph (``fsw-run --nodes plant,sas,injector --design flexible``: flexible plant,
+six measurements, the stand-in injector as gust source, lockstep, EventsExecutor) in one
+process or one process per node, waits until the loop runs, then samples every process with
+py-spy (``pip install py-spy``; it needs ptrace, i.e. root or ``kernel.yama.ptrace_scope =
+0``) for ``--window`` s of wall time, at ``--rate`` samples/s, idle threads left out. Each
+process's CPU time over the same window (``/proc/PID/stat``) is divided by the steps flown in
+it (the plant's steps/s times the window) and split by the samples: by node (the callback on
+the stack: ``PlantNode``, ``SasNode``, ``InjectorNode``; none: the executor's own work, taking
+the message and calling back) and by what the node was doing:
+
+- ``publish``: inside rclpy's ``Publisher.publish`` (rcl, rmw and Fast DDS; in one process
+  that includes the delivery to the readers of the same participant);
+- ``math``: the sampled plant, the control law, the limits and the departure check (numpy);
+- ``intake``: decoding and checking the received bytes (``fsw_plant.contract.intake``);
+- ``codec``: encoding the samples and the unit conversions;
+- ``rules``: the rest of the protocol objects (stamps, pairing, actions);
+- ``timers``: the watchdog timers' graph queries and the 1 Hz diagnostics;
+- ``adapter``: the node's own code around them (dispatching actions, counting messages).
+
+Prints one table per layout, microseconds of CPU per step (the per-node layout's processes
+run in parallel on two cores, so their sum is more than the step's wall time), and the
+steps/s of the run. py-spy slows what it samples a little: compare the shares, not the
+absolute figures, with the benchmarks.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from collections import Counter
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+NODES = (("PlantNode.", "plant"), ("SasNode.", "SAS"), ("InjectorNode.", "injector"),
+         ("GustNode.", "gust node"))
+#: Categories in the order they are tried: the first whose pattern is on the stack wins.
+CATEGORIES = (
+    ("publish", ("Publisher.publish",)),
+    ("math", ("SampledPlant.", "ControlLaw.", "apply_limits", "departure (")),
+    ("intake", ("Intake.take", "decode_stamp")),
+    ("codec", ("Writer.encode", "encode_clock", "to_si (", "from_si (", "gust_to_si",
+               "gust_from_si")),
+    ("timers", ("_on_watchdog", "_publish_diagnostics")),
+    ("rules", ("Protocol.", "Stepper.", "PlantCore.", "StartGate.", "SourceArbiter.")),
+)
+COLUMNS = ("publish", "math", "intake", "codec", "rules", "timers", "adapter")
+TICKS = os.sysconf("SC_CLK_TCK")
+
+
+def classify(stack: str) -> tuple[str, str]:
+    """(node, category) of one sampled stack (py-spy's raw format, frames outermost first)."""
+    node = next((name for pattern, name in NODES if pattern in stack), "executor")
+    if node == "executor":
+        return node, "adapter"
+    category = next((name for name, patterns in CATEGORIES
+                     if any(p in stack for p in patterns)), "adapter")
+    return node, category
+
+
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time of process ``pid`` so far, s."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / TICKS
+
+
+def children(pid: int) -> list[int]:
+    """The child processes of ``pid``."""
+    out: list[int] = []
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        text = (task / "children").read_text().split()
+        out += [int(c) for c in text]
+    return out
+
+
+def node_of(pid: int) -> str:
+    """The --nodes argument of a fsw-run process."""
+    argv = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
+    return argv[argv.index(b"--nodes") + 1].decode()
+
+
+def profile(layout: str, steps: int, window: float, rate: int, py_spy: str) -> None:
+    argv = [sys.executable, "-m", "fsw_bringup_scripts.run", "--nodes", "plant,sas,injector",
+            "--processes", "one" if layout == "one" else "per-node", "--design", "flexible",
+            "--duration", str(steps * 0.001)]
+    run = subprocess.Popen(argv, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                           text=True)
+    lines: list[str] = []
+    started = threading.Event()
+
+    def read() -> None:
+        for line in run.stdout:
+            lines.append(line)
+            if "loop started" in line:
+                started.set()
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    try:
+        if not started.wait(120.0):
+            raise SystemExit(f"profile_step: the loop did not start:\n{''.join(lines)}")
+        time.sleep(1.0)
+        pids = {"one process": run.pid} if layout == "one" else {
+            node_of(child): child for child in children(run.pid)}
+        with tempfile.TemporaryDirectory() as tmp:
+            spies, before = {}, {}
+            for name, pid in pids.items():
+                before[name] = cpu_seconds(pid)
+                spies[name] = subprocess.Popen(
+                    [py_spy, "record", "--pid", str(pid), "--rate", str(rate), "--duration",
+                     str(window), "--format", "raw", "--output", f"{tmp}/{name}.txt",
+                     "--nonblocking"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            t0 = time.monotonic()
+            for spy in spies.values():
+                spy.wait(timeout=window + 60.0)
+            elapsed = time.monotonic() - t0
+            used = {name: cpu_seconds(pid) - before[name] for name, pid in pids.items()}
+            samples = {name: read_samples(Path(f"{tmp}/{name}.txt")) for name in pids}
+        run.wait(timeout=steps * 0.01 + 120.0)
+    finally:
+        if run.poll() is None:
+            run.kill()
+            run.wait()
+    reader.join(timeout=5.0)
+    match = re.search(r"\((\d+) steps/s\)", "".join(lines))
+    if match is None:
+        raise SystemExit(f"profile_step: no steps/s in the output:\n{''.join(lines)}")
+    steps_per_s = float(match.group(1))
+    print_table(layout, steps_per_s, elapsed, used, samples)
+
+
+def read_samples(path: Path) -> Counter:
+    """(node, category) -> samples, from a py-spy raw file."""
+    counts: Counter = Counter()
+    if not path.exists():
+        return counts
+    for line in path.read_text().splitlines():
+        stack, _, n = line.rpartition(" ")
+        if stack:
+            counts[classify(stack)] += int(n)
+    return counts
+
+
+def print_table(layout: str, steps_per_s: float, elapsed: float, used: dict[str, float],
+                samples: dict[str, Counter]) -> None:
+    flown = steps_per_s * elapsed
+    print(f"\n{'one process' if layout == 'one' else 'one process per node'}: "
+          f"{steps_per_s:.0f} steps/s (whole run, py-spy attached for {elapsed:.1f} s); "
+          "CPU us per step")
+    print(f"  {'process':12s} {'node':10s} " + " ".join(f"{c:>8s}" for c in COLUMNS)
+          + f" {'total':>8s}")
+    for process, counts in samples.items():
+        total_samples = sum(counts.values()) or 1
+        per_step = used[process] / flown * 1e6
+        for node in sorted({n for n, _ in counts}, key=lambda n: -sum(
+                v for (m, _), v in counts.items() if m == n)):
+            row = [counts[(node, c)] / total_samples * per_step for c in COLUMNS]
+            print(f"  {process:12s} {node:10s} " + " ".join(f"{v:8.1f}" for v in row)
+                  + f" {sum(row):8.1f}")
+        print(f"  {process:12s} {'all':10s} {'':>{9 * len(COLUMNS) - 1}s} {per_step:8.1f}")
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--steps", type=int, default=30000)
+    p.add_argument("--window", type=float, default=6.0)
+    p.add_argument("--rate", type=int, default=250)
+    p.add_argument("--layout", choices=("one", "per-node", "both"), default="both")
+    args = p.parse_args()
+    if args.steps < 1000 or args.window <= 0.0 or args.rate < 1:
+        p.error("--steps must be >= 1000, --window > 0 and --rate >= 1")
+    py_spy = shutil.which("py-spy") or str(Path(sys.executable).with_name("py-spy"))
+    if not Path(py_spy).exists():
+        p.error("py-spy is not installed (pip install py-spy)")
+    for layout in (("one", "per-node") if args.layout == "both" else (args.layout,)):
+        profile(layout, args.steps, args.window, args.rate, py_spy)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
