@@ -31,13 +31,9 @@ MODES = ("lockstep", "realtime")
 FAILSAFES = ("hold", "neutral")
 #: Wall time between the plant's INFO status lines (waiting for peers, then running), s.
 STATUS_PERIOD_S = 5.0
-#: Wall time from "no peer is missing" to step 0, s. A plant started after the rest of the
-#: graph discovers the other processes' endpoints in no fixed order, and an observer's (a
-#: recorder or probe started before the graph) can come after the SAS's and the gust node's:
-#: up to 0.62 s later in 30 four-executable bring-ups beside a busy process
-#: (benchmarks/stress_bringup.py), which lost 27-422 first states to the probe in 3 runs of 30
-#: with 0.2 s and none with 1 s.
-START_DELAY_S = 1.0
+#: Extra wall time between the graph known complete and step 0, s (``fsw_plant.plant_start``
+#: says when it is complete; a fixed 1 s was the rule before it, for observers discovered late).
+START_DELAY_S = 0.0
 _SURFACE_INDEX = {name: i for i, name in enumerate(SURFACES)}
 
 
@@ -46,8 +42,9 @@ class PlantSettings:
     """Protocol settings: ``mode`` (fixed), wall-time timeouts (s), ``join_grace`` (s wall:
     step 0 waits this long for a gust publisher to appear, so that a gust node started with the
     plant flies from step 0), ``watchdog_steps`` (ticks), ``failsafe``, ``start_delay`` (s
-    wall), ``duration_ns`` (sim time, 0 = forever), and what the plant flies with:
-    ``velocity_ft_s`` (ft/s; None: the plant's own), ``limits`` (None: off) and ``bounds``."""
+    wall, after the graph is complete), ``duration_ns`` (sim time, 0 = forever), and what the
+    plant flies with: ``velocity_ft_s`` (ft/s; None: the plant's own), ``limits`` (None: off)
+    and ``bounds``."""
 
     mode: str = "lockstep"
     lockstep_timeout: float = 1.0
@@ -75,12 +72,15 @@ class PlantGraph:
     ``missing`` (what step 0 still waits for, one phrase each), ``gust_source`` (a gust
     publisher exists: matched to the plant, or discovered before the match), ``peers`` (the
     nodes on the loop's topics, for the start line) and ``publishers`` (input topic -> the
-    nodes publishing it, for the two-sources error)."""
+    nodes publishing it, for the two-sources error) and ``readers`` (the matched subscribers of
+    the samples, ``/fsw/measurements`` and ``/fsw/state``: a SAS or gust node that joins is
+    one more)."""
 
     missing: tuple[str, ...] = ()
     gust_source: bool = False
     peers: str = ""
     publishers: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    readers: int = 0
 
 
 class GustWatch:

@@ -10,6 +10,8 @@ refused (``past`` / ``future``); a second answer to a step goes to the ``SourceA
 - While no answer to step 0 has come, step 0 is published again every ``START_REPUBLISH_S``
   (a peer that matched just after it went out gets it); after ``lockstep_timeout`` +
   ``STATUS_PERIOD_S`` without an answer it is a lockstep timeout like any other.
+- A reader of the samples that matches while a step has stalled (``STALLED_S`` without its
+  answers: a SAS or gust node restarted) gets that step again at once.
 - Step 0 waits up to ``join_grace`` s for a gust publisher to appear (a gust node started with
   the plant flies from step 0).
 - Surfaces in but no gust after ``gust_timeout`` s: while a gust publisher is still there the
@@ -36,6 +38,9 @@ from fsw_plant.plant_core import STATUS_PERIOD_S, GustWatch, PlantCore
 
 #: While no answer to step 0 has come, step 0 is published again this often, s (wall).
 START_REPUBLISH_S = 0.25
+#: A step still unanswered after this long (wall, s) has stalled (a peer is gone): a reader
+#: that matches then gets it again at once, not at the next republish.
+STALLED_S = 0.1
 
 
 class LockstepStepper:
@@ -133,6 +138,14 @@ class LockstepStepper:
                                f"{core.t_ns * 1e-9:.6f} s (step {core.k}) after {waited:.3f} s")
         return [*actions, Log("error", core.timeout_reason),
                 *core.enter_failsafe(core.timeout_reason), Report(), core.publish(again=True)]
+
+    def on_reader(self) -> list[Action]:
+        """A new reader of the samples matched (see the module docstring)."""
+        core = self.core
+        if not core.started or core.finished or core.clock() - core.step_since < STALLED_S:
+            return []
+        return [Log("info", f"a reader joined while step {core.k} waits for its answers: "
+                            "published again"), core.publish(again=True)]
 
     def _settle(self, now: float) -> list[Action]:
         """While two sources answer: every ``lockstep_timeout`` s, fly the step if one source

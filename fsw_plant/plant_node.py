@@ -169,7 +169,7 @@ class PlantNode(Node):
                                           self.get_publishers_info_by_topic(topic)))
                       for topic in (topics.SURFACES, topics.GUST)}
         return PlantGraph(tuple(missing), gusts > 0 or gusts_found > 0, self._peers(),
-                          publishers)
+                          publishers, readers=measured + counts[6])
 
     def _observers(self) -> int:
         """Matched /fsw/state subscribers outside this process (this node's DDS participant:

@@ -74,9 +74,8 @@ SPECS = (
     ParamSpec("min_state_subscribers", 0, "do not publish step 0 before /fsw/state has this "
               "many subscribers (observers such as a recorder miss nothing)", "", 0, 100,
               read_only=True),
-    ParamSpec("start_delay", START_DELAY_S, "wall time between discovering the peers and step "
-              "0, so that endpoints discovered a little later (an observer started before the "
-              "graph) are matched too", "s", 0.0, 60.0, read_only=True),
+    ParamSpec("start_delay", START_DELAY_S, "extra wall time between the graph known complete "
+              "(peers matched, discovery settled) and step 0", "s", 0.0, 60.0, read_only=True),
     ParamSpec("exit_at_end", True, "ask the process to exit when duration is reached or "
               "the plant departs",
               read_only=True),

@@ -124,10 +124,15 @@ class PlantProtocol:
 
     # -- events ----------------------------------------------------------------------------
     def on_graph(self, graph: PlantGraph) -> list[Action]:
-        """What the node knows of the graph changed."""
-        self.gate.graph = graph
+        """What the node knows of the graph changed (in lockstep, a reader that joins a stalled
+        loop gets the current step at once)."""
+        before = self.gate.graph
+        self.gate.on_graph(graph)
         self.gust.source = graph.gust_source
         self.arbiter.on_publishers(graph.publishers)
+        if (isinstance(self.stepper, LockstepStepper) and before is not None
+                and graph.readers > before.readers):
+            return self.stepper.on_reader()
         return []
 
     def on_tick(self) -> list[Action]:

@@ -1,16 +1,33 @@
 """The plant's start gate (both modes; no ROS).
 
-While peers are missing (``PlantGraph.missing``, from the node's graph events) the plant waits
-quietly: INFO when the missing set changes and every ``STATUS_PERIOD_S`` of wall time, with
-the time waited so far. Step 0 is published ``start_delay`` s after no peer is missing (a peer
-that goes away meanwhile restarts the delay), with one INFO line (mode, velocity, dt, peers);
-in realtime the node is asked to start its ``dt`` ticker. Until the node's first graph event
-the plant knows nothing of its peers and waits without a word.
+Step 0 goes out as soon as the graph is known to be complete (``fsw_plant.contract.discovery``):
+
+- no peer is missing (``PlantGraph.missing``, from the node's graph events): the SAS's
+  ``/fsw/measurements`` subscriber and ``/fsw/surfaces`` publisher matched, the gust node's
+  ``/fsw/gust`` publisher with ``expect_gust``, ``min_state_subscribers`` observers, and every
+  endpoint discovered on the loop's topics matched with the plant's (an incompatible QoS never
+  matches);
+- the plant has been up for ``DISCOVERY_ROUND_S``: every participant that was running when it
+  started (an observer started before the graph, the peers of a plant started last) has
+  announced itself to it since, so its endpoints are among the discovered ones;
+- the graph has not changed for ``GRAPH_QUIET_S``: the endpoints of a participant discovered a
+  moment ago have arrived too.
+
+Then ``start_delay`` s more (0 by default: an extra wait a user may ask for), and one INFO line
+(mode, velocity, dt, peers); in realtime the node is asked to start its ``dt`` ticker. An
+observer that starts after step 0 has gone out misses the samples before it matched (the
+topics are volatile): count it in ``min_state_subscribers`` and the plant waits for it.
+
+While peers are missing the plant waits quietly: INFO when the missing set changes and every
+``STATUS_PERIOD_S`` of wall time, with the time waited so far. A peer that goes away before
+step 0 makes it wait again. Until the node's first graph event the plant knows nothing of its
+peers and waits without a word.
 """
 
 from __future__ import annotations
 
 from fsw_plant.contract.actions import Action, Log, StartTicker
+from fsw_plant.contract.discovery import DISCOVERY_ROUND_S, GRAPH_QUIET_S
 from fsw_plant.plant_core import STATUS_PERIOD_S, PlantCore, PlantGraph
 
 
@@ -20,14 +37,28 @@ class StartGate:
     def __init__(self, core: PlantCore) -> None:
         self.core = core
         self.graph: PlantGraph | None = None
+        self._changed_at = core.created
         self._waiting_for: tuple[str, ...] = ()
         self._said_at = core.created
-        self._ready_since: float | None = None
+        self._complete_since: float | None = None
 
     @property
     def waiting_for(self) -> str:
         """What step 0 still waits for ('' once started or ready)."""
         return " and ".join(self._waiting_for)
+
+    def on_graph(self, graph: PlantGraph) -> None:
+        """What the node sees of the graph (remembered with the time it last changed)."""
+        if graph != self.graph:
+            self._changed_at = self.core.clock()
+        self.graph = graph
+
+    def complete(self, now: float) -> bool:
+        """Whether the graph is known to be complete at ``now`` (see the module docstring)."""
+        core = self.core
+        return (self.graph is not None and not self.graph.missing
+                and now - core.created >= DISCOVERY_ROUND_S
+                and now - self._changed_at >= GRAPH_QUIET_S)
 
     def on_tick(self) -> list[Action]:
         """A watchdog tick before the start."""
@@ -42,12 +73,12 @@ class StartGate:
             actions.append(Log("info", f"step 0 waits for {' and '.join(missing)} "
                                        f"({now - core.created:.1f} s so far)"))
         self._waiting_for = missing
-        if missing:
-            self._ready_since = None
+        if not self.complete(now):
+            self._complete_since = None
             return actions
-        if self._ready_since is None:
-            self._ready_since = now
-        if now - self._ready_since < core.settings.start_delay:
+        if self._complete_since is None:
+            self._complete_since = now
+        if now - self._complete_since < core.settings.start_delay:
             return actions
         core.start(now)
         plant, mode = core.plant, core.settings.mode

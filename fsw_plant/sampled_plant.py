@@ -29,7 +29,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from fsw_plant.actuators import ActuatorLimits, apply_limits
 from fsw_plant.aircraft import Aircraft
@@ -50,6 +49,8 @@ def discretize(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.
     may be stacked over leading dimensions (..., n, n) and (..., n, m)."""
     if not np.isfinite(dt) or dt <= 0.0:
         raise ValueError(f"dt must be positive and finite (s), got {dt!r}")
+    import scipy.linalg  # on first use: the node processes that never discretize start faster
+
     A = np.asarray(A, dtype=float)
     B = np.asarray(B, dtype=float)
     n, m = B.shape[-2:]

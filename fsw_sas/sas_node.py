@@ -59,6 +59,7 @@ class SasNode(Node):
 
     def __init__(self, context: Context | None = None, stop: StopFlag | None = None,
                  name: str = sas_params.NODE_NAME, **kwargs) -> None:
+        started = time.monotonic()  # discovery runs while the default gains are synthesized
         super().__init__(name, context=context, **kwargs)
         params.declare(self, sas_params.SPECS)
         v = params.read_all(self, sas_params.SPECS)
@@ -69,7 +70,7 @@ class SasNode(Node):
         self.samples_topic = FEEDBACK[v["feedback"]]
         self.protocol = SasProtocol(law, sas_params.settings(v), self.samples_topic,
                                     topics.PITCH_RATE_COMMAND, time.monotonic,
-                                    v["velocity_ft_s"])
+                                    v["velocity_ft_s"], started)
         self.refused_blends = 0
         self.refusals = params.Refusals(self.get_logger().warning)
         self.add_on_set_parameters_callback(params.on_set(sas_params.SPECS, self._check_gains,

@@ -23,9 +23,13 @@ participant's lease expires) it is answered with theta_c = 0 and the SAS stops w
 commands until one arrives again (WARN); while a publisher is still matched the command is
 late, not lost, and the sample keeps waiting (the plant publishes the step again). A late
 command therefore never changes the flight; only a dead gust node does. Without a command
-publisher theta_c = 0; the first sample waits up to ``join_grace`` s for one to appear (a gust
-node started with the SAS commands from the first step), unless a newer sample comes first
-(a realtime plant does not wait).
+publisher theta_c = 0; the first sample waits for one to appear, unless a newer sample comes
+first (a realtime plant does not wait): a first sample stamped t = 0 (the loop starts with it)
+up to ``join_grace`` s, so that a gust node started with the SAS commands from the first step;
+a later one (a SAS that joins a running loop, e.g. a restarted one) only until the SAS has been
+up for ``DISCOVERY_ROUND_S`` (``fsw_plant.contract.discovery``; at most ``join_grace``): a gust
+node flying in that loop was running before this SAS and has been discovered by then, so none
+seen means none there.
 
 Stamps (``fsw_plant.contract.checks.StampTracker``): the first sample may carry any stamp
 >= 0 (a SAS may join a running plant); later samples and commands are refused more than
@@ -65,6 +69,7 @@ from fsw_plant.contract.checks import (
     StampPolicy,
     StampTracker,
 )
+from fsw_plant.contract.discovery import DISCOVERY_ROUND_S
 from fsw_plant.model import SURFACES
 from fsw_plant.names import indices
 from fsw_sas.blend import blend_fraction
@@ -101,9 +106,10 @@ class LawChange(Action):
 
 @dataclass(frozen=True)
 class SasSettings:
-    """``command_timeout`` (s wall), ``join_grace`` (s wall: the first sample waits this long
-    for a command publisher to appear), ``blend_time`` (s of sample time), ``dt`` (the plant's,
-    s, for the rate limits), ``limits`` and ``clip`` (apply them), ``future_horizon`` (s)."""
+    """``command_timeout`` (s wall), ``join_grace`` (s wall: a first sample stamped t = 0 waits
+    this long for a command publisher to appear; one joining a running loop less),
+    ``blend_time`` (s of sample time), ``dt`` (the plant's, s, for the rate limits),
+    ``limits`` and ``clip`` (apply them), ``future_horizon`` (s)."""
 
     command_timeout: float = 0.5
     join_grace: float = 1.0
@@ -127,9 +133,11 @@ class SasProtocol:
 
     def __init__(self, law: ControlLaw, settings: SasSettings, samples_topic: str,
                  command_topic: str, clock: Callable[[], float],
-                 velocity_ft_s: float = math.nan) -> None:
+                 velocity_ft_s: float = math.nan, started: float | None = None) -> None:
         self.samples_topic, self.command_topic = samples_topic, command_topic
         self.clock = clock
+        #: When the node started discovering the graph (``clock``'s time; default: now).
+        self.started = clock() if started is None else started
         self.command_source = False
         self.rejections = RejectionLog((samples_topic, command_topic))
         self.stamps = StampTracker(settings.future_horizon)
@@ -274,11 +282,12 @@ class SasProtocol:
         if theta_c is None:
             source = self.command_source
             self._command_known |= source
+            now = self.clock()
+            if self._pending is None or self._pending[0] != t_ns:
+                self._pending_since = now
             joining = self._joining and not self._command_known and self.answered == 0 \
-                and self.settings.join_grace > 0.0
+                and now < self._join_deadline(t_ns)
             if not self.command_lost and (source or joining):
-                if self._pending is None or self._pending[0] != t_ns:
-                    self._pending_since = self.clock()
                 self._pending = (t_ns, sec, nanosec, y)
                 return []
             theta_c = 0.0
@@ -313,7 +322,7 @@ class SasProtocol:
             self._command_known = True
             return []                 # late, its publisher alive: keep waiting
         if not self._command_known:   # none yet: one starting with the SAS may appear
-            if waited < self.settings.join_grace:
+            if self.clock() < self._join_deadline(self._pending[0]):
                 return []
             pending, self._pending = self._pending, None
             return self._answer(*pending, 0.0)
@@ -326,6 +335,14 @@ class SasProtocol:
                                f"{waited:.3f} s and no command publisher left: theta_c = 0 "
                                "until commands arrive"),
                 *self._answer(*pending, 0.0)]
+
+    def _join_deadline(self, t_ns: int) -> float:
+        """Until when (``clock``'s time) the first sample, stamped ``t_ns``, waits for a
+        command publisher to appear (see the module docstring)."""
+        grace = self.settings.join_grace
+        if t_ns == 0:
+            return self._pending_since + grace
+        return self.started + min(grace, DISCOVERY_ROUND_S)
 
     def _answer(self, t_ns: int, sec: int, nanosec: int, y: np.ndarray,
                 theta_c: float) -> list[Action]:

@@ -106,9 +106,10 @@ class HostGraph:
             self.env["ROS_STATIC_PEERS"] = ";".join(net.addresses.values())
         self.procs: dict[str, subprocess.Popen] = {}
         self.output = directory / "probe.json"
+        self._sas: tuple[str, ...] = ()
 
     def _start(self, name: str, role: str, argv: list[str]) -> None:
-        with (self.directory / f"{name}.log").open("w") as out:
+        with (self.directory / f"{name}.log").open("a") as out:
             self.procs[name] = subprocess.Popen(self.net.argv(role, argv), env=self.env,
                                                 cwd=REPO, stdout=out, stderr=subprocess.STDOUT)
 
@@ -118,6 +119,7 @@ class HostGraph:
         gust node's commands and both report on /diagnostics through the links."""
         self._start("probe", "plant", [sys.executable, str(PROBE), "--output",
                                        str(self.output), "--timeout", str(timeout)])
+        self._sas = sas
         self._start("sas", "sas", ros_argv(["-m", "fsw_sas.sas_node"], sas))
         self._start("gust", "gust", ros_argv(["-m", "fsw_gust.gust_node"],
                                          ("gust_type:=dryden", f"seed:={SEED}", *gust)))
@@ -130,6 +132,16 @@ class HostGraph:
         gust node and both /fsw/state subscribers (gust node, probe) before step 0."""
         self._start("plant", "plant", ros_argv(["-m", "fsw_plant.plant_node"], (
             "expect_gust:=true", "min_state_subscribers:=2", "exit_at_end:=false", *params)))
+
+    def kill(self, name: str) -> None:
+        """SIGKILL the ``name`` process (a crash) and wait for it."""
+        self.procs[name].kill()
+        self.procs[name].wait()
+
+    def restart_sas(self) -> None:
+        """A new SAS process on the SAS host, as ``start_peers`` started the first (its output
+        follows the first's in sas.log)."""
+        self._start("sas", "sas", ros_argv(["-m", "fsw_sas.sas_node"], self._sas))
 
     def probe_lines(self) -> list[str]:
         return (self.directory / "probe.log").read_text().splitlines()

@@ -17,6 +17,8 @@ from fsw_plant.contract.actions import (
     StopTimers,
 )
 from fsw_plant.contract.checks import Rejection
+from fsw_plant.contract.discovery import DISCOVERY_ROUND_S, GRAPH_QUIET_S
+from fsw_plant.plant_lockstep import STALLED_S
 from fsw_plant.plant_protocol import PlantGraph, PlantProtocol, PlantSettings
 from fsw_plant.sampled_plant import SampledPlant
 from fsw_plant.velocity_profile import VelocityProfile
@@ -46,10 +48,12 @@ class World:
 
 
 def make(world: World, **settings) -> PlantProtocol:
+    """A plant that has been up for a discovery round (it has seen every peer already running)
+    and sees ``world.view``."""
     plant = SampledPlant(1000.0, DT, x0=X0)
-    values = {"start_delay": 0.2, "lockstep_timeout": 1.0, "gust_timeout": 0.5,
-              "join_grace": 0.0, **settings}
+    values = {"lockstep_timeout": 1.0, "gust_timeout": 0.5, "join_grace": 0.0, **settings}
     world.protocol = PlantProtocol(plant, PlantSettings(**values), world.clock, TOPICS)
+    world.now += DISCOVERY_ROUND_S
     world.see()
     return world.protocol
 
@@ -81,27 +85,64 @@ def quiet(actions: list) -> list:
     return [a for a in actions if not (isinstance(a, Log) and a.level == "info")]
 
 
-def test_step_zero_waits_for_the_peers_and_the_start_delay():
+def test_step_zero_waits_for_the_peers_and_a_quiet_graph():
     world = World()
     protocol = make(world)
     for _ in range(5):
         world.now += 0.1
         assert quiet(protocol.on_tick()) == []
     world.see(missing=())
-    assert protocol.on_tick() == []          # ready, the start delay begins now
-    world.now += 0.15
+    assert protocol.on_tick() == []          # complete once the graph has been quiet
+    world.now += GRAPH_QUIET_S / 2
     assert protocol.on_tick() == []
-    world.see(missing=("a /fsw/measurements subscriber",))  # a peer goes: the delay restarts
-    world.now += 0.1
+    world.see(missing=("a /fsw/measurements subscriber",))  # a peer goes: it waits again
+    world.now += GRAPH_QUIET_S
     assert quiet(protocol.on_tick()) == []
     world.see(missing=())
+    world.now += GRAPH_QUIET_S / 2
     assert protocol.on_tick() == []
-    world.now += 0.2
+    world.see(peers="/fsw/state: recorder")  # an observer discovered: the quiet starts again
+    world.now += GRAPH_QUIET_S / 2
+    assert protocol.on_tick() == []
+    world.now += GRAPH_QUIET_S / 2 + 1e-9
     actions = protocol.on_tick()
     assert quiet(actions) == [Publish(0)]
-    assert "lockstep loop started after 0.9 s: 1000 ft/s, flexible, dt 0.001 s" in \
-        actions[0].text
+    assert "lockstep loop started after 1.1 s: 1000 ft/s, flexible, dt 0.001 s; peers: " \
+        "/fsw/state: recorder" in actions[0].text
     assert protocol.started and protocol.k == 0
+
+
+def test_step_zero_waits_a_discovery_round_then_the_start_delay():
+    """A plant started last finds its peers at once, but a participant that was already
+    running (an observer) shows itself only at its next announcement: the plant waits until
+    every one has announced itself since it started, then ``start_delay``."""
+    world = World()
+    plant = SampledPlant(1000.0, DT, x0=X0)
+    protocol = PlantProtocol(plant, PlantSettings(start_delay=0.2), world.clock, TOPICS)
+    assert protocol.on_graph(PlantGraph()) == []    # nothing missing from the start
+    world.now += DISCOVERY_ROUND_S - 0.01
+    assert protocol.on_tick() == []
+    world.now += 0.01
+    assert protocol.on_tick() == []                 # complete: the start delay begins
+    world.now += 0.19
+    assert protocol.on_tick() == []
+    world.now += 0.01
+    assert quiet(protocol.on_tick()) == [Publish(0)]
+
+
+def test_a_reader_that_joins_a_stalled_loop_gets_the_step_at_once():
+    world = World()
+    protocol = started(world)
+    world.see(readers=2)                            # the SAS and the gust node
+    assert surfaces(protocol, 0) == [Publish(1)]
+    world.now += STALLED_S / 2
+    assert protocol.on_graph(replace(world.view, readers=3)) == []   # flowing: not again
+    world.view = replace(world.view, readers=1)     # the SAS is killed; step 1 waits
+    assert protocol.on_graph(world.view) == []
+    world.now += STALLED_S
+    actions = protocol.on_graph(replace(world.view, readers=2))      # a new SAS matched
+    assert quiet(actions) == [Publish(1)] and "a reader joined" in actions[0].text
+    assert surfaces(protocol, 1) == [Publish(2)]
 
 
 def test_surfaces_before_the_start_are_ignored_in_lockstep():
@@ -113,18 +154,18 @@ def test_surfaces_before_the_start_are_ignored_in_lockstep():
 def test_waiting_for_peers_is_quiet_and_tells_the_real_time_waited():
     world = World()
     protocol = make(world)
-    (first,) = protocol.on_tick()
-    assert first.level == "info" and "waits for a /fsw/surfaces publisher (0.0 s" in first.text
+    (first,) = protocol.on_tick()           # up for a discovery round already
+    assert first.level == "info" and "waits for a /fsw/surfaces publisher (0.3 s" in first.text
     lines = []
     for _ in range(120):                    # 12 s of wall time, ticks every 0.1 s
         world.now += 0.1
         lines += protocol.on_tick()
     assert all(a.level == "info" for a in lines) and len(lines) == 2   # every 5 s
     waited = [float(line.text.split("(")[1].split(" s")[0]) for line in lines]
-    assert waited == [pytest.approx(5.0, abs=0.15), pytest.approx(10.1, abs=0.15)]
+    assert waited == [pytest.approx(5.3, abs=0.15), pytest.approx(10.4, abs=0.15)]
     world.see(missing=("a /fsw/measurements subscriber",))  # what it waits for changed
     (changed,) = protocol.on_tick()
-    assert "waits for a /fsw/measurements subscriber (12.0 s so far)" in changed.text
+    assert "waits for a /fsw/measurements subscriber (12.3 s so far)" in changed.text
     assert protocol.timeouts == 0 and protocol.status() == ("ok", "running")
 
 
@@ -534,4 +575,6 @@ def test_the_graph_must_be_seen_before_step_zero():
         world.now += 1.0
         assert protocol.on_tick() == []           # no graph event yet: nothing known, quiet
     assert protocol.on_graph(PlantGraph()) == []
+    assert protocol.on_tick() == []               # seen just now: complete once quiet
+    world.now += GRAPH_QUIET_S + 1e-9
     assert quiet(protocol.on_tick()) == [Publish(0)]

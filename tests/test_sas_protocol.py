@@ -9,6 +9,7 @@ import pytest
 
 from fsw_plant.actuators import DEFAULT_LIMITS
 from fsw_plant.contract.actions import Log
+from fsw_plant.contract.discovery import DISCOVERY_ROUND_S
 from fsw_sas.control_law import ControlLaw
 from fsw_sas.designs import design_law
 from fsw_sas.sas_protocol import (
@@ -199,6 +200,38 @@ def test_the_first_sample_waits_the_join_grace_for_a_command_publisher(law):
     alone.now = 100.0                             # past the grace: flown with theta_c = 0
     assert len(without_changes(lone.on_tick())) == 1 and not lone.command_lost
     assert len(sample(lone, 1)) == 1              # later samples do not wait
+
+
+def test_a_sas_joining_a_running_loop_waits_one_discovery_round(law):
+    """A first sample stamped after t = 0 (a restarted SAS, say): a gust node in that loop ran
+    before this SAS and is seen within a discovery round of its start; without one the sample
+    is flown then, not after the whole join grace."""
+    world = World()
+    world.see(commands=False)
+    protocol = make(law, world, join_grace=1.0)   # started at 50.0
+    world.now += 0.1                              # discovered the plant, got its step 700
+    assert sample(protocol, 700) == []
+    world.now += DISCOVERY_ROUND_S - 0.1 - 0.01
+    assert protocol.on_tick() == []
+    world.now += 0.02
+    (answer,) = without_changes(protocol.on_tick())
+    assert answer.nanosec == 700 * DT_NS and answer.u == law.command(
+        np.array(y_of(700)), np.zeros(1), 0.0).tolist() and not protocol.command_lost
+    late = World()
+    late.see(commands=False)
+    restarted = make(law, late, join_grace=1.0)
+    late.now += DISCOVERY_ROUND_S                 # its first sample after the round
+    assert len(sample(restarted, 700)) == 1       # at once
+    paired = World()
+    paired.see(commands=False)
+    with_gust = make(law, paired, join_grace=1.0)
+    assert sample(with_gust, 700) == []
+    paired.now += 0.1
+    paired.see(commands=True)                     # the gust node seen within the round
+    paired.now += 1.0
+    assert with_gust.on_tick() == []              # its command is waited for, as always
+    (answer,) = command(with_gust, 700, 0.02)
+    assert answer.u == law.command(np.array(y_of(700)), np.zeros(1), 0.02).tolist()
 
 
 def test_a_realtime_plant_ends_the_join_grace_with_its_next_sample(law):

@@ -101,14 +101,14 @@ def classify_stamp(t_ns: int, last_ns: int | None, policy: StampPolicy) -> str |
     return "new"
 
 
-def check_finite(name: str, values: Iterable[float]) -> Rejection | None:
+def check_finite(name: str, values: Sequence[float]) -> Rejection | None:
     """A Rejection naming the first NaN or infinite entry of ``values`` (field ``name``)."""
-    if all(map(math.isfinite, values)):
+    if math.isfinite(sum(values, 0.0)):  # a NaN or an infinity makes the sum non-finite
         return None
     for i, value in enumerate(values):
         if not math.isfinite(value):
             return Rejection("non_finite", f"{name}[{i}] is {value}")
-    return None
+    return None  # finite values whose sum overflowed
 
 
 def check_joint_arrays(
@@ -120,15 +120,12 @@ def check_joint_arrays(
     """Check a JointState's arrays: position one value per name; velocity and effort empty
     or one per name; every value finite. Units are the producer's (SI on /fsw topics)."""
     n = len(names)
-    for field, values, optional in (
-        ("position", position, False),
-        ("velocity", velocity, True),
-        ("effort", effort, True),
-    ):
-        if len(values) != n and not (optional and len(values) == 0):
+    arrays = (("position", position), ("velocity", velocity), ("effort", effort))
+    for field, values in arrays:
+        if len(values) != n and (field == "position" or len(values) != 0):
             return Rejection("malformed", f"{field} has {len(values)} values for {n} names")
-    for field, values in (("position", position), ("velocity", velocity), ("effort", effort)):
-        problem = check_finite(field, values)
+    for field, values in arrays:
+        problem = check_finite(field, values) if len(values) else None
         if problem is not None:
             return problem
     return None

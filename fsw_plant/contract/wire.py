@@ -30,8 +30,13 @@ from typing import NamedTuple
 CDR_LE = b"\x00\x01\x00\x00"
 CDR_BE = b"\x00\x00\x00\x00"
 _HEADER = 4
+#: Where the body's bytes after the stamp (the header's frame_id first) start in a message.
+_AFTER_STAMP = _HEADER + 8
 _STAMP = struct.Struct("<iI")
 _UINT32 = struct.Struct("<I")
+_CLOCK = struct.Struct("<4siI")
+#: A NamedTuple built from a tuple without its Python-level ``__new__`` (per sample: cheaper).
+_new_tuple = tuple.__new__
 
 
 class WireError(ValueError):
@@ -91,15 +96,15 @@ class JointStateWriter:
         count = b"\x00" * _pad(offset, 4) + _UINT32.pack(len(self.names))
         pad = b"\x00" * _pad(offset + len(count), 8) if self.names else b""
         self._before = body + count + pad
-        self._values = struct.Struct(f"<{len(self.names)}d")
-        after = 8 + len(self._before) + self._values.size
+        after = 8 + len(self._before) + 8 * len(self.names)
         # velocity and effort: empty sequences.
         self._after = b"\x00" * _pad(after, 4) + _UINT32.pack(0) + _UINT32.pack(0)
+        self._pack = struct.Struct(
+            f"<4siI{len(self._before)}s{len(self.names)}d{len(self._after)}s").pack
 
     def encode(self, sec: int, nanosec: int, position: Sequence[float]) -> bytes:
         """CDR bytes of the sample stamped (sec, nanosec) with ``position`` (one per name)."""
-        return (CDR_LE + _STAMP.pack(sec, nanosec) + self._before
-                + self._values.pack(*position) + self._after)
+        return self._pack(CDR_LE, sec, nanosec, self._before, *position, self._after)
 
 
 class VectorWriter:
@@ -111,16 +116,16 @@ class VectorWriter:
             raise ValueError(f"a Vector3Stamped has 3 values and a TwistStamped 6, not {size}")
         tail = _header_tail(frame_id)
         self._before = tail + b"\x00" * _pad(8 + len(tail), 8)
-        self._values = struct.Struct(f"<{size}d")
+        self._pack = struct.Struct(f"<4siI{len(self._before)}s{size}d").pack
 
     def encode(self, sec: int, nanosec: int, values: Sequence[float]) -> bytes:
         """CDR bytes of the sample stamped (sec, nanosec) with ``values``."""
-        return CDR_LE + _STAMP.pack(sec, nanosec) + self._before + self._values.pack(*values)
+        return self._pack(CDR_LE, sec, nanosec, self._before, *values)
 
 
 def encode_clock(sec: int, nanosec: int) -> bytes:
     """CDR bytes of a ``rosgraph_msgs/Clock`` at (sec, nanosec)."""
-    return CDR_LE + _STAMP.pack(sec, nanosec)
+    return _CLOCK.pack(CDR_LE, sec, nanosec)
 
 
 class _Reader:
@@ -181,29 +186,25 @@ def _reader(data: bytes) -> _Reader | None:
 
 class JointStateReader:
     """Decodes JointState bytes. A stream whose frame_id and names repeat (every /fsw sample
-    topic) is decoded, after its first message, from precomputed offsets without parsing the
-    names again (while the message has no velocity or effort values)."""
+    topic) is decoded, after its first message, with one precomputed layout (stamp, name
+    count, values, the empty velocity and effort) without parsing the names again (while the
+    message has no velocity or effort values)."""
 
     def __init__(self) -> None:
         self._prefix = b""
         self._names: tuple[str, ...] = ()
         self._frame_id = ""
-        self._count_at = self._values_at = self._tail_at = 0
-        self._values = struct.Struct("<0d")
+        self._layout: struct.Struct | None = None
 
     def decode(self, data: bytes) -> JointSample:
         """The sample in ``data``; raises WireError for bytes that are not a JointState."""
-        if self._prefix and data.startswith(self._prefix, _HEADER + 8) and data[:4] == CDR_LE:
-            n = len(self._names)
-            try:
-                if (_UINT32.unpack_from(data, self._count_at)[0] == n
-                        and _UINT32.unpack_from(data, self._tail_at)[0] == 0
-                        and _UINT32.unpack_from(data, self._tail_at + 4)[0] == 0):
-                    sec, nanosec = _STAMP.unpack_from(data, _HEADER)
-                    return JointSample(sec, nanosec, self._frame_id, self._names,
-                                       self._values.unpack_from(data, self._values_at), (), ())
-            except struct.error:
-                pass  # shorter than this stream's messages: parsed (and reported) below
+        layout = self._layout
+        if (layout is not None and data.startswith(self._prefix, _AFTER_STAMP)
+                and data.startswith(CDR_LE) and len(data) >= layout.size):
+            fields = layout.unpack_from(data)  # sec, nanosec, n, n values, 0, 0
+            if fields[2] == len(self._names) and fields[-2] == 0 and fields[-1] == 0:
+                return _new_tuple(JointSample, (fields[0], fields[1], self._frame_id,
+                                                self._names, fields[3:-2], (), ()))
         reader = _reader(data)
         if reader is None:
             return _joint_sample_from_rclpy(data)
@@ -211,25 +212,24 @@ class JointStateReader:
         frame_id = reader.string()
         names = tuple(reader.string() for _ in range(reader.count()))
         if reader.order == "<":
-            self._remember(bytes(data[_HEADER + 8:reader.offset]), frame_id, names)
+            self._remember(bytes(data[_AFTER_STAMP:reader.offset]), frame_id, names)
         return JointSample(sec, nanosec, frame_id, names,
                            *(reader.unpack("d", reader.count()) for _ in range(3)))
 
     def _remember(self, prefix: bytes, frame_id: str, names: tuple[str, ...]) -> None:
-        """Offsets (in the message) of a stream with this frame_id and these names."""
+        """The layout (offsets in the body) of a stream with this frame_id and these names."""
         self._prefix, self._frame_id, self._names = prefix, frame_id, names
         body = 8 + len(prefix)
         count = body + _pad(body, 4)
         values = count + 4 + (_pad(count + 4, 8) if names else 0)
         tail = values + 8 * len(names)
-        self._count_at, self._values_at = _HEADER + count, _HEADER + values
-        self._tail_at = _HEADER + tail + _pad(tail, 4)
-        self._values = struct.Struct(f"<{len(names)}d")
+        self._layout = struct.Struct(
+            f"<{_HEADER}xiI{count - 8}xI{values - count - 4}x{len(names)}d{_pad(tail, 4)}xII")
 
 
 class VectorReader:
     """Decodes ``Vector3Stamped`` (``size`` 3) or ``TwistStamped`` (``size`` 6) bytes; a
-    stream whose frame_id repeats is decoded from precomputed offsets after its first
+    stream whose frame_id repeats is decoded with one precomputed layout after its first
     message."""
 
     def __init__(self, size: int) -> None:
@@ -238,16 +238,15 @@ class VectorReader:
         self.size = size
         self._prefix = b""
         self._frame_id = ""
-        self._values = struct.Struct(f"<{size}d")
-        self._values_at = 0
+        self._layout: struct.Struct | None = None
 
     def decode(self, data: bytes) -> VectorSample:
         """The sample in ``data``; raises WireError for bytes that are not one."""
-        if (self._prefix and data.startswith(self._prefix, _HEADER + 8) and data[:4] == CDR_LE
-                and len(data) >= self._values_at + self._values.size):
-            sec, nanosec = _STAMP.unpack_from(data, _HEADER)
-            return VectorSample(sec, nanosec, self._frame_id,
-                                self._values.unpack_from(data, self._values_at))
+        layout = self._layout
+        if (layout is not None and data.startswith(self._prefix, _AFTER_STAMP)
+                and data.startswith(CDR_LE) and len(data) >= layout.size):
+            fields = layout.unpack_from(data)  # sec, nanosec, values
+            return _new_tuple(VectorSample, (fields[0], fields[1], self._frame_id, fields[2:]))
         reader = _reader(data)
         if reader is None:
             return _vector_sample_from_rclpy(data, self.size)
@@ -255,15 +254,17 @@ class VectorReader:
         frame_id = reader.string()
         values = reader.unpack("d", self.size)
         if reader.order == "<":
-            self._prefix = bytes(data[_HEADER + 8:_HEADER + 8 + 4 + len(frame_id.encode()) + 1])
+            end = _AFTER_STAMP + 4 + len(frame_id.encode()) + 1
+            self._prefix = bytes(data[_AFTER_STAMP:end])
             self._frame_id = frame_id
-            self._values_at = reader.offset - 8 * self.size
+            values_at = reader.offset - 8 * self.size
+            self._layout = struct.Struct(f"<{_HEADER}xiI{values_at - _AFTER_STAMP}x{self.size}d")
         return VectorSample(sec, nanosec, frame_id, values)
 
 
 def decode_stamp(data: bytes) -> tuple[int, int]:
     """The leading stamp (sec, nanosec) of any stamped message or Clock; raises WireError."""
-    if data[:4] == CDR_LE and len(data) >= _HEADER + _STAMP.size:
+    if data.startswith(CDR_LE) and len(data) >= _AFTER_STAMP:
         return _STAMP.unpack_from(data, _HEADER)
     reader = _reader(data)
     if reader is None:

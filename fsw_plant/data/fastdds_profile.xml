@@ -5,10 +5,14 @@
   Only timing is set here; every endpoint's ROS QoS (reliability, history, durability) comes
   from the code. Measurements behind the numbers: docs/hosts.md.
 
-  participant: a process announces itself every 0.5 s and is dropped by its peers 2 s after its
-  last message (Fast DDS default: 20 s; any message from a participant renews its lease). A
-  killed node's endpoints then disappear in about 2 s, which is how the plant and the SAS tell
-  a dead gust node or SAS (no matched publisher) from a late sample (publisher still matched):
+  participant: a process announces itself every 0.1 s (Fast DDS default: 3 s) and is dropped by
+  its peers 2 s after its last message (Fast DDS default: 20 s; any message from a participant
+  renews its lease). A process that starts is discovered by the running ones at once, but
+  discovers each of them only at its next announcement: the announcement period is how long a
+  restarted SAS waits to see the plant and the gust node, and how long a plant started last
+  waits to see an observer that was already running (fsw_plant/contract/discovery.py). A
+  killed node's endpoints disappear in about 2 s, which is how the plant and the SAS tell a
+  dead gust node or SAS (no matched publisher) from a late sample (publisher still matched):
   see docs/faults.md.
 
   data_writer: a reliable writer sends a heartbeat every 10 ms while a reader has not
@@ -27,7 +31,7 @@
         <builtin>
           <discovery_config>
             <leaseDuration><sec>2</sec></leaseDuration>
-            <leaseAnnouncement><nanosec>500000000</nanosec></leaseAnnouncement>
+            <leaseAnnouncement><nanosec>100000000</nanosec></leaseAnnouncement>
           </discovery_config>
         </builtin>
       </rtps>
