@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -19,6 +20,11 @@ class ActuatorLimits:
 
     position: np.ndarray
     rate: np.ndarray
+
+    @cached_property
+    def as_floats(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """(position, rate) as tuples of floats, for the per-step check of ``apply_limits``."""
+        return tuple(self.position.tolist()), tuple(self.rate.tolist())
 
     def __post_init__(self) -> None:
         for name in ("position", "rate"):
@@ -56,12 +62,12 @@ def apply_limits(command: np.ndarray, previous: np.ndarray, dt: float,
         raise ValueError(f"dt must be positive and finite (s), got {dt!r}")
     command = np.asarray(command, dtype=float)
     previous = np.asarray(previous, dtype=float)
-    step = limits.rate * dt
-    if all(p - r <= c <= p + r and abs(c) <= m for c, p, r, m in zip(
-            command.tolist(), previous.tolist(), step.tolist(), limits.position.tolist(),
-            strict=True)):
+    positions, rates = limits.as_floats
+    if all(p - r * dt <= c <= p + r * dt and abs(c) <= m for c, p, r, m in zip(
+            command.tolist(), previous.tolist(), rates, positions, strict=True)):
         none = np.zeros(command.shape, dtype=bool)
         return LimitedCommand(command, none, none, saturated=False)
+    step = limits.rate * dt
     low, high = previous - step, previous + step
     rate_limited = (command < low) | (command > high)
     rated = np.where(rate_limited, np.clip(command, low, high), command)

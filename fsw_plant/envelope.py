@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -22,16 +23,26 @@ class DepartureBounds:
     z_t: float = 0.5
 
 
+#: The bounded states: name, ``DepartureBounds`` field, unit.
+_BOUNDED = (("alpha", "alpha", "rad"), ("q", "q", "rad/s"), ("Z_T", "z_t", ""))
+
+
+@lru_cache(maxsize=16)
+def _bounded_in(states: tuple[str, ...]) -> tuple[tuple[int, str, str, str], ...]:
+    """(index in ``states``, name, bound field, unit) of each bounded state ``states`` has."""
+    return tuple((states.index(name), name, field, unit) for name, field, unit in _BOUNDED
+                 if name in states)
+
+
 def departure(states: Sequence[str], x: np.ndarray, bounds: DepartureBounds) -> str | None:
     """Why state ``x`` (named ``states``) is outside ``bounds``, or None inside them."""
     values = np.asarray(x, dtype=float).tolist()
-    if not all(map(math.isfinite, values)):
+    if not math.isfinite(sum(values)):  # a NaN or an infinity (or an overflowing sum)
         bad = [n for n, v in zip(states, values, strict=True) if not math.isfinite(v)]
-        return f"non-finite state {', '.join(bad)}"
-    for name, limit, unit in (("alpha", bounds.alpha, "rad"), ("q", bounds.q, "rad/s"),
-                              ("Z_T", bounds.z_t, "")):
-        if name in states:
-            value = values[list(states).index(name)]
-            if abs(value) > limit:
-                return f"|{name}| = {abs(value):.4g} {unit} exceeds {limit:.4g} {unit}".rstrip()
+        if bad:
+            return f"non-finite state {', '.join(bad)}"
+    for index, name, field, unit in _bounded_in(tuple(states)):
+        limit = getattr(bounds, field)
+        if abs(values[index]) > limit:
+            return f"|{name}| = {abs(values[index]):.4g} {unit} exceeds {limit:.4g} {unit}".rstrip()
     return None

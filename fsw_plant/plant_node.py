@@ -41,7 +41,13 @@ from fsw_plant.contract.checks import Rejection
 from fsw_plant.contract.diagnostics import MessageCounts, diagnostic_array
 from fsw_plant.contract.intake import JointIntake, VectorIntake
 from fsw_plant.contract.runtime import StopFlag, node_main
-from fsw_plant.contract.units import airspeed_to_si, from_si, gust_from_si, split_ns, to_si
+from fsw_plant.contract.units import (
+    airspeed_to_si,
+    from_si_values,
+    gust_from_si,
+    split_ns,
+    to_si,
+)
 from fsw_plant.contract.wire import JointStateWriter, VectorWriter, encode_clock
 from fsw_plant.model import SURFACES
 from fsw_plant.plant_protocol import PlantGraph, PlantProtocol
@@ -119,7 +125,7 @@ class PlantNode(Node):
         msg = self._surfaces_in.take(data)
         if msg is not None:
             self._do(self.protocol.on_surfaces(msg.sec, msg.nanosec, msg.name,
-                                               from_si(msg.name, msg.position)))
+                                               from_si_values(msg.name, msg.position)))
 
     def _on_gust(self, data: bytes) -> None:
         self.messages.received(topics.GUST)

@@ -42,6 +42,9 @@ GUST_COLUMN = INPUTS.index("gust")
 #: Velocity step of the precomputed models of a velocity profile, ft/s.
 PROFILE_GRID_FT_S = 1.0
 SURFACE_COLUMNS = [INPUTS.index(name) for name in SURFACES]
+#: The surfaces' columns of an input vector as a slice (``INPUTS`` starts with ``SURFACES``):
+#: a view per step instead of a fancy-indexed copy.
+_SURFACES = slice(0, len(SURFACES))
 
 
 def discretize(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -116,6 +119,10 @@ class StepOutcome:
     rate_limited: bool = False
 
 
+#: A step flown with no limit active and no departure (the usual one, shared).
+_FLOWN = StepOutcome()
+
+
 class SampledPlant:
     """The linear aircraft at one velocity, sampled at ``dt`` s, with its state.
 
@@ -168,25 +175,24 @@ class SampledPlant:
         return self.C @ self.x + self.D @ self.v_held
 
     def held_surfaces(self) -> np.ndarray:
-        """The surfaces applied over the last step, rad (``SURFACES`` order)."""
-        return self.v_held[SURFACE_COLUMNS]
+        """The surfaces applied over the last step, rad (``SURFACES`` order; a copy)."""
+        return self.v_held[_SURFACES].copy()
 
     def hold_surfaces(self, surfaces: np.ndarray) -> None:
         """Replace the held surfaces (rad, ``SURFACES`` order), e.g. a failsafe's neutral: the
         measurement's D v_{k-1} and the next step's rate limit start from them."""
-        self.v_held[SURFACE_COLUMNS] = surfaces
+        self.v_held[_SURFACES] = surfaces
 
     def step(self, surfaces: np.ndarray, gust_ft_s: float) -> StepOutcome:
         """Hold ``surfaces`` (rad, ``SURFACES`` order; through the limits) and ``gust_ft_s``
         over [t_k, t_k+1) and advance to k + 1, unless the next state departs."""
         v = np.empty(len(INPUTS))
-        v[SURFACE_COLUMNS] = surfaces
+        v[_SURFACES] = surfaces
         v[GUST_COLUMN] = gust_ft_s
         position_limited = rate_limited = False
         if self.limits is not None:
-            result = apply_limits(v[SURFACE_COLUMNS], self.v_held[SURFACE_COLUMNS], self.dt,
-                                  self.limits)
-            v[SURFACE_COLUMNS] = result.applied
+            result = apply_limits(v[_SURFACES], self.v_held[_SURFACES], self.dt, self.limits)
+            v[_SURFACES] = result.applied
             position_limited = bool(result.position_limited.any())
             rate_limited = bool(result.rate_limited.any())
         x_next = self.Ad @ self.x + self.Bd @ v
@@ -198,7 +204,9 @@ class SampledPlant:
         self.k += 1
         if self._grid is not None:
             self._follow_profile()
-        return StepOutcome("", position_limited, rate_limited)
+        if position_limited or rate_limited:
+            return StepOutcome("", position_limited, rate_limited)
+        return _FLOWN
 
     def _follow_profile(self) -> None:
         """The frozen-coefficient model of the current step, V(t_k)."""

@@ -35,7 +35,7 @@ from fsw_plant.contract.checks import Rejection
 from fsw_plant.contract.diagnostics import MessageCounts, diagnostic_array
 from fsw_plant.contract.intake import JointIntake, VectorIntake
 from fsw_plant.contract.runtime import StopFlag, node_main
-from fsw_plant.contract.units import from_si, to_si
+from fsw_plant.contract.units import from_si_values, to_si_values
 from fsw_plant.contract.wire import JointStateWriter
 from fsw_plant.linear_model import LinearModel, linear_model
 from fsw_sas import sas_params
@@ -127,7 +127,7 @@ class SasNode(Node):
         msg = self._samples_in.take(data, self.protocol.law.measurements)
         if msg is not None:
             self._do(self.protocol.on_sample(msg.sec, msg.nanosec, msg.name,
-                                             from_si(msg.name, msg.position)))
+                                             from_si_values(msg.name, msg.position)))
 
     def _on_command(self, data: bytes) -> None:
         self.messages.received(topics.PITCH_RATE_COMMAND)
@@ -153,7 +153,7 @@ class SasNode(Node):
                     writer = self._writers.get(surfaces)
                     if writer is None:
                         writer = self._writers[surfaces] = JointStateWriter(surfaces)
-                    self._pub.publish(writer.encode(sec, nanosec, to_si(surfaces, u).tolist()))
+                    self._pub.publish(writer.encode(sec, nanosec, to_si_values(surfaces, u)))
                     self.messages.published(topics.SURFACES)
                 case LawChange():
                     self._publish_change(action)

@@ -17,7 +17,9 @@ flies) and ``Log(level, text)``. ``status()`` and ``values()`` only read; ``repo
 starts a new report interval.
 
 Pairing: each sample is answered once with the command of the same stamp. If the command has
-not arrived but a command publisher exists, the sample waits for it. After ``command_timeout``
+not arrived but a command publisher exists (the graph shows one, or a command came less than
+``command_timeout`` ago and none for a later stamp is waiting: the graph event can lag the first
+commands), the sample waits for it. After ``command_timeout``
 s (wall) with no command publisher left (a killed node's endpoints vanish when its DDS
 participant's lease expires) it is answered with theta_c = 0 and the SAS stops waiting for
 commands until one arrives again (WARN); while a publisher is still matched the command is
@@ -163,6 +165,7 @@ class SasProtocol:
         self.command_lost = False
         self.command_losses = 0
         self._command_known = False
+        self._command_at = -math.inf
         self._joining = True
 
     @property
@@ -280,11 +283,13 @@ class SasProtocol:
             self._joining = False
         theta_c = self._commands.pop(t_ns, None)
         if theta_c is None:
-            source = self.command_source
-            self._command_known |= source
+            self._command_known |= self.command_source
             now = self.clock()
             if self._pending is None or self._pending[0] != t_ns:
                 self._pending_since = now
+            source = self.command_source or (
+                now - self._command_at < self.settings.command_timeout
+                and not any(stamp > t_ns for stamp in self._commands))
             joining = self._joining and not self._command_known and self.answered == 0 \
                 and now < self._join_deadline(t_ns)
             if not self.command_lost and (source or joining):
@@ -301,6 +306,7 @@ class SasProtocol:
             return self.reject(self.command_topic, verdict)
         actions: list[Action] = []
         self._command_known = True
+        self._command_at = self.clock()
         if self.command_lost:
             self.command_lost = False
             actions.append(Log("info", "pitch-rate commands are back"))

@@ -234,6 +234,25 @@ def test_a_sas_joining_a_running_loop_waits_one_discovery_round(law):
     assert answer.u == law.command(np.array(y_of(700)), np.zeros(1), 0.02).tolist()
 
 
+def test_commands_ahead_of_the_graph_event_are_waited_for(law):
+    """The node looks at the graph every 20 ms; the first commands can come before it shows
+    their publisher. A sample whose command is on its way then waits for it (a stress run
+    flew step 2 with theta_c = 0 and refused its command as past)."""
+    world = World()
+    world.see(commands=False)
+    protocol = make(law, world, join_grace=1.0)
+    assert sample(protocol, 0) == []               # no publisher seen: the join grace
+    (first,) = command(protocol, 0, 0.01)
+    assert command(protocol, 1, 0.02) == []         # ahead of its sample
+    (second,) = sample(protocol, 1)
+    assert sample(protocol, 2) == []                # its command was not in yet: it waits
+    (third,) = command(protocol, 2, 0.03)
+    assert third.u == law.command(np.array(y_of(2)), np.array(second.u), 0.03).tolist()
+    world.now += 1.0                                # no command for over command_timeout
+    (fourth,) = sample(protocol, 3)                 # and none in the graph: theta_c = 0
+    assert fourth.u == law.command(np.array(y_of(3)), np.array(third.u), 0.0).tolist()
+
+
 def test_a_realtime_plant_ends_the_join_grace_with_its_next_sample(law):
     world = World()
     world.see(commands=False)

@@ -48,6 +48,26 @@ def from_si(names: Sequence[str], values: Sequence[float]) -> np.ndarray:
     return values if scales is None else values / scales
 
 
+def to_si_values(names: Sequence[str], values: Sequence[float]) -> Sequence[float]:
+    """``to_si`` for a sample about to be encoded (``fsw_plant.contract.wire``): ``values``
+    themselves (an array as a list) when no name needs a scale, else the SI values as a list
+    of floats; the numbers are ``to_si``'s."""
+    scales = _scales(tuple(names))
+    if scales is None:
+        return values.tolist() if isinstance(values, np.ndarray) else values
+    return (np.asarray(values, dtype=float) * scales).tolist()
+
+
+def from_si_values(names: Sequence[str], values: Sequence[float]) -> Sequence[float]:
+    """``from_si`` for a sample just decoded: ``values`` themselves when no name needs a
+    scale (no array is made), else the paper's values as a tuple of floats; the numbers are
+    ``from_si``'s."""
+    scales = _scales(tuple(names))
+    if scales is None:
+        return values
+    return tuple((np.asarray(values, dtype=float) / scales).tolist())
+
+
 def gust_from_si(w_m_s: float) -> float:
     """Vertical gust velocity m/s (topic) -> ft/s (model), positive up."""
     return w_m_s / M_PER_FT
