@@ -9,9 +9,10 @@ process or one process per node, waits until the loop runs, then samples every p
 py-spy (``pip install py-spy``; it needs ptrace, i.e. root or ``kernel.yama.ptrace_scope =
 0``) for ``--window`` s of wall time, at ``--rate`` samples/s, idle threads left out. Each
 process's CPU time over the same window (``/proc/PID/stat``) is divided by the steps flown in
-it (the plant's steps/s times the window) and split by the samples: by node (the callback on
-the stack: ``PlantNode``, ``SasNode``, ``InjectorNode``; none: the executor's own work, taking
-the message and calling back) and by what the node was doing:
+it (the plant's steps/s times the window). The main thread's, where the executor runs every
+callback, is split by its samples: by node (the callback on the stack: ``PlantNode``,
+``SasNode``, ``InjectorNode``; none: the executor's own work, waiting, taking the message and
+calling back) and by what the node was doing:
 
 - ``publish``: inside rclpy's ``Publisher.publish`` (rcl, rmw and Fast DDS; in one process
   that includes the delivery to the readers of the same participant);
@@ -22,7 +23,9 @@ the message and calling back) and by what the node was doing:
 - ``timers``: the watchdog timers' graph queries and the 1 Hz diagnostics;
 - ``adapter``: the node's own code around them (dispatching actions, counting messages).
 
-Prints one table per layout, microseconds of CPU per step (the per-node layout's processes
+The other threads' CPU (Fast DDS's own: receiving from other processes, heartbeats,
+discovery) is one row, ``DDS threads``. Prints one table per layout, microseconds of CPU per
+step (the per-node layout's processes
 run in parallel on two cores, so their sum is more than the step's wall time), and the
 steps/s of the run. py-spy slows what it samples a little: compare the shares, not the
 absolute figures, with the benchmarks.
@@ -69,10 +72,13 @@ def classify(stack: str) -> tuple[str, str]:
     return node, category
 
 
-def cpu_seconds(pid: int) -> float:
-    """User + system CPU time of process ``pid`` so far, s."""
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / TICKS
+def cpu_seconds(pid: int) -> tuple[float, float]:
+    """User + system CPU time of process ``pid`` so far and of its main thread, s."""
+    out = []
+    for path in (f"/proc/{pid}/stat", f"/proc/{pid}/task/{pid}/stat"):
+        fields = Path(path).read_text().rsplit(")", 1)[1].split()
+        out.append((int(fields[11]) + int(fields[12])) / TICKS)
+    return out[0], out[1]
 
 
 def children(pid: int) -> list[int]:
@@ -90,7 +96,7 @@ def node_of(pid: int) -> str:
     return argv[argv.index(b"--nodes") + 1].decode()
 
 
-def profile(layout: str, steps: int, window: float, rate: int, py_spy: str) -> None:
+def profile(layout: str, steps: int, window: int, rate: int, py_spy: str) -> None:
     argv = [sys.executable, "-m", "fsw_bringup_scripts.run", "--nodes", "plant,sas,injector",
             "--processes", "one" if layout == "one" else "per-node", "--design", "flexible",
             "--duration", str(steps * 0.001)]
@@ -114,18 +120,21 @@ def profile(layout: str, steps: int, window: float, rate: int, py_spy: str) -> N
         pids = {"one process": run.pid} if layout == "one" else {
             node_of(child): child for child in children(run.pid)}
         with tempfile.TemporaryDirectory() as tmp:
-            spies, before = {}, {}
+            spies: dict[str, subprocess.Popen] = {}
+            before: dict[str, tuple[float, float]] = {}
             for name, pid in pids.items():
                 before[name] = cpu_seconds(pid)
                 spies[name] = subprocess.Popen(
-                    [py_spy, "record", "--pid", str(pid), "--rate", str(rate), "--duration",
-                     str(window), "--format", "raw", "--output", f"{tmp}/{name}.txt",
-                     "--nonblocking"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                    [py_spy, "record", "--threads", "--pid", str(pid), "--rate", str(rate),
+                     "--duration", str(window), "--format", "raw", "--output",
+                     f"{tmp}/{name}.txt"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
             t0 = time.monotonic()
             for spy in spies.values():
                 spy.wait(timeout=window + 60.0)
             elapsed = time.monotonic() - t0
-            used = {name: cpu_seconds(pid) - before[name] for name, pid in pids.items()}
+            used = {name: tuple(now - then for now, then in zip(cpu_seconds(pid), before[name],
+                                                                 strict=True))
+                    for name, pid in pids.items()}
             samples = {name: read_samples(Path(f"{tmp}/{name}.txt")) for name in pids}
         run.wait(timeout=steps * 0.01 + 120.0)
     finally:
@@ -141,19 +150,23 @@ def profile(layout: str, steps: int, window: float, rate: int, py_spy: str) -> N
 
 
 def read_samples(path: Path) -> Counter:
-    """(node, category) -> samples, from a py-spy raw file."""
+    """(node, category) -> samples of the main thread (where the executor runs every
+    callback), from a py-spy raw file recorded with ``--threads``."""
     counts: Counter = Counter()
     if not path.exists():
         return counts
     for line in path.read_text().splitlines():
         stack, _, n = line.rpartition(" ")
-        if stack:
+        thread, _, stack = stack.partition(";")
+        if thread.endswith("MainThread") and stack:
             counts[classify(stack)] += int(n)
     return counts
 
 
-def print_table(layout: str, steps_per_s: float, elapsed: float, used: dict[str, float],
-                samples: dict[str, Counter]) -> None:
+def print_table(layout: str, steps_per_s: float, elapsed: float,
+                used: dict[str, tuple[float, float]], samples: dict[str, Counter]) -> None:
+    """The main thread's CPU split by its samples, the other threads' (DDS's own: receiving,
+    heartbeats, discovery) beside it."""
     flown = steps_per_s * elapsed
     print(f"\n{'one process' if layout == 'one' else 'one process per node'}: "
           f"{steps_per_s:.0f} steps/s (whole run, py-spy attached for {elapsed:.1f} s); "
@@ -162,24 +175,26 @@ def print_table(layout: str, steps_per_s: float, elapsed: float, used: dict[str,
           + f" {'total':>8s}")
     for process, counts in samples.items():
         total_samples = sum(counts.values()) or 1
-        per_step = used[process] / flown * 1e6
+        process_cpu, main_cpu = (seconds / flown * 1e6 for seconds in used[process])
         for node in sorted({n for n, _ in counts}, key=lambda n: -sum(
                 v for (m, _), v in counts.items() if m == n)):
-            row = [counts[(node, c)] / total_samples * per_step for c in COLUMNS]
+            row = [counts[(node, c)] / total_samples * main_cpu for c in COLUMNS]
             print(f"  {process:12s} {node:10s} " + " ".join(f"{v:8.1f}" for v in row)
                   + f" {sum(row):8.1f}")
-        print(f"  {process:12s} {'all':10s} {'':>{9 * len(COLUMNS) - 1}s} {per_step:8.1f}")
+        print(f"  {process:12s} {'DDS threads':10s} {'':>{9 * len(COLUMNS) - 1}s} "
+              f"{process_cpu - main_cpu:8.1f}")
+        print(f"  {process:12s} {'all':10s} {'':>{9 * len(COLUMNS) - 1}s} {process_cpu:8.1f}")
 
 
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--steps", type=int, default=30000)
-    p.add_argument("--window", type=float, default=6.0)
+    p.add_argument("--window", type=int, default=6, help="s (whole seconds: py-spy's)")
     p.add_argument("--rate", type=int, default=250)
     p.add_argument("--layout", choices=("one", "per-node", "both"), default="both")
     args = p.parse_args()
-    if args.steps < 1000 or args.window <= 0.0 or args.rate < 1:
-        p.error("--steps must be >= 1000, --window > 0 and --rate >= 1")
+    if args.steps < 1000 or args.window < 1 or args.rate < 1:
+        p.error("--steps must be >= 1000, --window >= 1 and --rate >= 1")
     py_spy = shutil.which("py-spy") or str(Path(sys.executable).with_name("py-spy"))
     if not Path(py_spy).exists():
         p.error("py-spy is not installed (pip install py-spy)")

@@ -3,8 +3,8 @@
 ``run_recorded`` adds a ``BagRecorder`` (fsw_bringup_scripts.record) to the executor of
 ``graph.run_lockstep``, created before the graph's nodes and subscribed to the graph's sample
 topics (``GRAPH_TOPICS``) at once, so the bag holds every sample from step 0 (the plant starts
-``start_delay`` s after it has discovered its peers, and the recorder is matched by then like
-every other subscriber). The executor serves the recorder's callbacks in turn with the
+once the graph is known complete, ``fsw_plant.plant_start``, and the recorder, in the same
+process, is matched by then like every other subscriber). The executor serves the recorder's callbacks in turn with the
 graph's, so the lockstep waits for nothing and the recorder cannot fall behind.
 
 ``read_samples`` reads the sample topics of a bag with rosbags' AnyReader, by header stamp, in
