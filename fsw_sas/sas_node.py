@@ -38,7 +38,7 @@ from fsw_plant.contract.checks import Rejection
 from fsw_plant.contract.diagnostics import MessageCounts, diagnostic_array
 from fsw_plant.contract.intake import JointIntake, VectorIntake
 from fsw_plant.contract.runtime import StopFlag, node_main
-from fsw_plant.contract.units import from_si, to_si
+from fsw_plant.contract.units import from_si_values, to_si_values
 from fsw_plant.contract.wire import JointStateWriter
 from fsw_plant.hardware.profiles import profile
 from fsw_plant.linear_model import LinearModel, linear_model
@@ -68,6 +68,7 @@ class SasNode(Node):
 
     def __init__(self, context: Context | None = None, stop: StopFlag | None = None,
                  name: str = sas_params.NODE_NAME, **kwargs) -> None:
+        started = time.monotonic()  # discovery runs while the default gains are synthesized
         super().__init__(name, context=context, **kwargs)
         params.declare(self, sas_params.SPECS)
         v = params.read_all(self, sas_params.SPECS)
@@ -78,7 +79,7 @@ class SasNode(Node):
         self.samples_topic = FEEDBACK[v["feedback"]]
         self.protocol = SasProtocol(law, sas_params.settings(v), self.samples_topic,
                                     topics.PITCH_RATE_COMMAND, time.monotonic,
-                                    v["velocity_ft_s"])
+                                    v["velocity_ft_s"], started)
         self.refused_blends = 0
         self.refusals = params.Refusals(self.get_logger().warning)
         self.add_on_set_parameters_callback(params.on_set(sas_params.SPECS, self._check_gains,
@@ -137,7 +138,7 @@ class SasNode(Node):
         msg = self._samples_in.take(data, self.protocol.law.measurements)
         if msg is not None:
             self._do(self.protocol.on_sample(msg.sec, msg.nanosec, msg.name,
-                                             from_si(msg.name, msg.position)))
+                                             from_si_values(msg.name, msg.position)))
 
     def _on_command(self, data: bytes) -> None:
         self.messages.received(topics.PITCH_RATE_COMMAND)
@@ -163,7 +164,7 @@ class SasNode(Node):
                     writer = self._writers.get(surfaces)
                     if writer is None:
                         writer = self._writers[surfaces] = JointStateWriter(surfaces)
-                    self._pub.publish(writer.encode(sec, nanosec, to_si(surfaces, u).tolist()))
+                    self._pub.publish(writer.encode(sec, nanosec, to_si_values(surfaces, u)))
                     self.messages.published(topics.SURFACES)
                 case LawChange():
                     self._publish_change(action)
