@@ -65,9 +65,12 @@ FAULT_KINDS = ("stuck", "failed", "bias")
 #: Size of the time-major buffer a chunk of steps is flown in (it stays in cache), bytes.
 CHUNK_BYTES = 8 << 20
 #: Steps of noise drawn per realization and generator call.
-DRAW_STEPS = 512
+DRAW_STEPS = 1024
 #: Realizations per block of the transpose of the draws to step-major order.
 TRANSPOSE_BLOCK = 256
+#: Doubles between one realization's block of draws and the next one's: a row stride of a
+#: power of two bytes would map a transpose block's reads onto the same cache sets.
+DRAW_PAD = 8
 _GUST = INPUTS.index("gust")
 _SURFACE_COLUMNS = [INPUTS.index(name) for name in SURFACES]
 
@@ -249,9 +252,11 @@ def _limits_of(limits: ActuatorLimits, columns: Sequence[int]) -> ActuatorLimits
 class _Layout:
     """Rows of the batch buffer (one column per realization): named blocks. The step's noise
     draws come first, then the noise states (``noise``: draws and states, what advances the
-    noise), then the aircraft's and the SAS's loop state (``state``: x, v_{k-1}, the SAS's
-    u_{k-1}), the deterministic inputs and the clipped commands; ``plant``: the rows from
-    the noise states on, everything the loop's relations read."""
+    noise), the deterministic inputs and the clipped commands, the aircraft's and the SAS's
+    loop state (x, v_{k-1}, the SAS's u_{k-1}) and last the measured statistics signals
+    ``y`` (row k + 1 holds step k's). ``plant``: the rows from the noise states to the loop
+    state, everything the loop's relations read; ``state``: the rows a step's product writes
+    into the next row (the loop state and ``y``)."""
 
     def __init__(self, blocks: Sequence[tuple[str, int]]) -> None:
         self.slices: dict[str, slice] = {}
@@ -260,11 +265,10 @@ class _Layout:
             self.slices[name] = slice(start, start + width)
             start += width
         self.width = start
-        last = self.slices["us"] if "us" in self.slices else self.slices["vh"]
         draws = sum(s.stop - s.start for n, s in self.slices.items() if n.startswith("w"))
         self.noise = slice(0, 2 * draws)
-        self.state = slice(self.slices["x"].start, last.stop)
-        self.plant = slice(draws, start)
+        self.state = slice(self.slices["x"].start, start)
+        self.plant = slice(draws, self.slices["y"].start)
 
     def has(self, name: str) -> bool:
         return name in self.slices
@@ -300,9 +304,11 @@ class BatchFlight:
             *case.profile.bounds, case.dt, flexible=case.flexible)
         self._plant_matrices = (plant.Ad, plant.Bd, plant.C, plant.D)
         self._check_faults()
-        self.layout = self._layout()
         self.signals = tuple(s for s in STATISTIC_SIGNALS if s in SURFACES or
                              s.endswith("_rate") or s in plant.outputs)
+        #: The measured statistics signals (the ``y`` rows).
+        self.measured = tuple(s for s in self.signals if s in plant.outputs)
+        self.layout = self._layout()
         self._cache: dict[tuple, tuple[np.ndarray, ...]] = {}
         #: The steps where a step's matrices may change (None: every step, a profile).
         self.changes = None if case.profile is not None else frozenset(
@@ -323,9 +329,6 @@ class BatchFlight:
         case, m = self.case, len(self.columns)
         blocks = [(f"w{i}", noise.order) for i, noise in enumerate(case.noise)]
         blocks += [(f"n{i}", noise.order) for i, noise in enumerate(case.noise)]
-        blocks += [("x", len(self.states)), ("vh", len(INPUTS))]
-        if case.faults:
-            blocks.append(("us", m))
         if case.theta_c is not None:
             blocks.append(("dc", 1))
         if case.gust_ft_s is not None:
@@ -337,6 +340,10 @@ class BatchFlight:
             failed = [f for f in case.faults if f.kind == "failed"]
             if failed:
                 blocks.append(("p", len(failed)))
+        blocks += [("x", len(self.states)), ("vh", len(INPUTS))]
+        if case.faults:
+            blocks.append(("us", m))
+        blocks.append(("y", len(self.measured)))
         return _Layout(blocks)
 
     def _matrices_at(self, k: int) -> tuple[float, tuple[np.ndarray, ...]]:
@@ -351,11 +358,11 @@ class BatchFlight:
                 tuple(k >= f.step for f in self.case.faults))
 
     def _compose(self, key: tuple, matrices: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
-        """(N, M, U, Q, Y, I) of a step (see the module doc): the next noise states (on the
-        layout's ``noise`` rows), the next loop state, the law's commands, the measured
-        statistics signals, every measurement and the inputs (gust ft/s, theta_c rad/s; on
-        its ``plant`` rows), each as the matrix that multiplies a realization's column from
-        the left."""
+        """(N, M, U, Y, I) of a step (see the module doc): the next noise states (on the
+        layout's ``noise`` rows), the next loop state with the step's measured statistics
+        signals, the law's commands, every measurement and the inputs (gust ft/s, theta_c
+        rad/s; on its ``plant`` rows), each as the matrix that multiplies a realization's
+        column from the left."""
         _, noise_on, faults_on = key
         L, case, law = self.layout, self.case, self.case.law
         Ad, Bd, C, D = matrices
@@ -395,23 +402,21 @@ class BatchFlight:
         v = np.zeros((L.width, len(INPUTS)))
         v[:, _SURFACE_COLUMNS] = surfaces
         v[:, _GUST] = gust[:, 0]
+        measured = y[:, [self.outputs.index(name) for name in self.measured]]
         parts = [X @ Ad.T + v @ Bd.T, v]
         if L.has("us"):
             parts.append(applied)
-        M = np.concatenate(parts, axis=1)
+        M = np.concatenate([*parts, measured], axis=1)
         noise_parts = []
         for i, (noise, on) in enumerate(zip(case.noise, noise_on, strict=True)):
             n_i = L.select(f"n{i}")
             noise_parts.append(n_i @ noise.phi.T + L.select(f"w{i}") @ noise.noise_factor.T
                                if on else n_i)
         N = np.concatenate(noise_parts, axis=1) if noise_parts else L.zeros(0)
-        measured = y[:, [self.outputs.index(name) for name in self.signals
-                         if name in self.outputs]]
-        Q = measured
         plant, noise = L.plant, L.noise
         inputs = np.column_stack([gust, theta])
         return (np.ascontiguousarray(N[noise].T),
-                *(np.ascontiguousarray(a[plant].T) for a in (M, U, Q, y, inputs)))
+                *(np.ascontiguousarray(a[plant].T) for a in (M, U, y, inputs)))
 
     def _step_matrices(self, k: int) -> tuple[np.ndarray, ...]:
         velocity, matrices = self._matrices_at(k)
@@ -476,7 +481,7 @@ class _Run:
             self.buf[0, L.slices[f"n{i}"]] = noise.initial_factor @ init.T
         if L.has("one"):
             self.buf[:, L.slices["one"]] = 1.0
-        self._draws = [np.empty((B, DRAW_STEPS, n.order)) for n in case.noise]
+        self._draws = [np.empty((B, DRAW_STEPS * n.order + DRAW_PAD)) for n in case.noise]
         self._next = [DRAW_STEPS] * len(case.noise)
         S = len(flight.signals)
         self.sumsq, self.peak = np.zeros((S, B)), np.zeros((S, B))
@@ -486,17 +491,31 @@ class _Run:
         self.steps = np.zeros(B, dtype=np.int64)
         self.active = np.ones(B, dtype=bool)
         self.reasons = [""] * B
-        vh = L.slices["vh"].start
+        vh, y = L.slices["vh"], L.slices["y"]
         moving = sorted(set(flight.columns) | {SURFACES.index(f.name) for f in case.faults
                                                if f.kind != "bias"})
-        #: Rows of the buffer holding the moving surfaces (the others hold their zero).
-        self._moving = [vh + _SURFACE_COLUMNS[j] for j in moving]
-        n_surfaces = len(SURFACES)
-        #: The signals that can be nonzero (indices into ``flight.signals``).
-        self._live = np.array(moving + [n_surfaces + j for j in moving]
-                              + list(range(2 * n_surfaces, len(flight.signals))))
-        self._live_levels = [(int(np.flatnonzero(self._live == s)[0]) if s in self._live
-                              else None, level) for s, level in levels]
+        rows = [vh.start + _SURFACE_COLUMNS[j] for j in moving]
+        #: Rows of the buffer holding the moving surfaces (the others hold their zero), whose
+        #: rates are computed; and the block of rows from the held surfaces to ``y``.
+        self._rate_rows = slice(min(rows), max(rows) + 1)
+        self._block_rows = slice(vh.start, y.stop)
+        self._rates = np.empty((self.T, max(rows) + 1 - min(rows), B))
+        #: Each statistics signal's source: (signal index, 0 the block or 1 the rates, row).
+        sources = []
+        for i, name in enumerate(flight.signals):
+            if name in SURFACES:
+                sources.append((i, 0, _SURFACE_COLUMNS[SURFACES.index(name)]))
+            elif name.endswith("_rate"):
+                row = vh.start + _SURFACE_COLUMNS[SURFACES.index(name[:-len("_rate")])]
+                if self._rate_rows.start <= row < self._rate_rows.stop:
+                    sources.append((i, 1, row - self._rate_rows.start))
+            else:
+                sources.append((i, 0, y.start - vh.start + flight.measured.index(name)))
+        self._sources = [np.array([(i, r) for i, src, r in sources if src == which],
+                                  dtype=int).reshape(-1, 2) for which in (0, 1)]
+        where = {i: (src, r) for i, src, r in sources}
+        self._level_sources = [(*where[s], level) if s in where else None
+                               for s, level in levels]
         if case.limits is not None:
             cols = flight.columns
             self.rate_step = (case.limits.rate[cols] * case.dt)[:, None]
@@ -512,12 +531,14 @@ class _Run:
         generator draws ``DRAW_STEPS`` steps in one call; they are turned step-major into the
         rows in blocks of ``TRANSPOSE_BLOCK`` realizations (a transpose that stays in
         cache)."""
-        draws = self._draws[i]
+        q = self.flight.case.noise[i].order
+        raw = self._draws[i][:, :DRAW_STEPS * q]
+        draws = raw.reshape(len(raw), DRAW_STEPS, q)
         cols, row = self.flight.layout.slices[f"w{i}"], first
         while row < count:
             if self._next[i] == DRAW_STEPS:
                 for b, g in enumerate(self.generators[i]):
-                    g.standard_normal(out=draws[b])
+                    g.standard_normal(out=raw[b])
                 self._next[i] = 0
             n, j = min(count - row, DRAW_STEPS - self._next[i]), self._next[i]
             target = self.buf[row:row + n, cols]
@@ -537,15 +558,15 @@ class _Run:
             buf[:count, L.slices["dc"]] = case.theta_c[start:start + count, None, None]
         if L.has("dg"):
             buf[:count, L.slices["dg"]] = case.gust_ft_s[start:start + count, None, None]
-        Qs, Ys, Us = [], [], []
+        Ys, Us = [], []
         with np.errstate(over="ignore", invalid="ignore"):
-            self._steps(start, count, Qs, Ys, Us)
-            self._statistics(start, count, Qs)
+            self._steps(start, count, Ys, Us)
+            self._statistics(start, count)
         if self.record:
             self._keep(count, Ys, Us)
         buf[0] = buf[count]
 
-    def _steps(self, start: int, count: int, Qs: list, Ys: list, Us: list) -> None:
+    def _steps(self, start: int, count: int, Ys: list, Us: list) -> None:
         flight, buf, L = self.flight, self.buf, self.flight.layout
         state = L.state
         a_cols = L.slices.get("a")
@@ -558,7 +579,7 @@ class _Run:
         for t in range(count):
             k = start + t
             if changes is None or k in changes or t == 0:
-                N, M, U, Q, Y, V = flight._step_matrices(k)
+                N, M, U, Y, V = flight._step_matrices(k)
             row = buf[t]
             if a_cols is not None:
                 raw = self.raw[t]
@@ -574,7 +595,6 @@ class _Run:
             np.matmul(M, row[plant], out=buf[t + 1, state])
             if noise.stop:
                 np.matmul(N, row[noise], out=buf[t + 1, noise_states])
-            Qs.append(Q)
             if self.record:
                 Ys.append((Y, V))
                 Us.append(U)
@@ -592,7 +612,7 @@ class _Run:
             row[L.slices["p"].start + i] = np.clip(value, -limits.position[j],
                                                    limits.position[j])
 
-    def _statistics(self, start: int, count: int, Qs: list[np.ndarray]) -> None:
+    def _statistics(self, start: int, count: int) -> None:
         """Fold the chunk into the accumulators. A realization whose next states in the
         chunk pass a departure bound or are not finite is checked step by step with
         ``departure``: its statistics end at the departing step."""
@@ -617,48 +637,50 @@ class _Run:
             self.limited += (self._limited(start, count) & valid).sum(axis=0)
         first = max(flight.case.statistics_start - start, 0)
         if first < count:
-            self._accumulate(self._signals(first, count, Qs), steps - first, done)
+            self._accumulate(first, count, steps - first, done)
         if done.any():
             self.active[done] = False
             self.buf[count, :, done] = 0.0
             if L.has("one"):
                 self.buf[count, L.slices["one"].start, done] = 1.0
 
-    def _signals(self, first: int, count: int, Qs: list[np.ndarray]) -> np.ndarray:
-        """(count - first, live, B): the live statistics signals of steps first .. count - 1:
-        the surfaces the plant applied and their rates from the held inputs, the
-        measurements by one product per step."""
-        buf, moving = self.buf, self._moving
-        m = len(moving)
-        out = np.empty((count - first, len(self._live), buf.shape[2]))
-        for i, row in enumerate(moving):
-            out[:, i] = buf[first + 1:count + 1, row]
-            np.subtract(out[:, i], buf[first:count, row], out=out[:, m + i])
-        out[:, m:2 * m] *= 1.0 / self.flight.case.dt
-        Q = Qs[0] if all(Q is Qs[0] for Q in Qs) else np.stack(Qs[first:])
-        np.matmul(Q, buf[first:count, self.flight.layout.plant], out=out[:, 2 * m:])
-        return out
-
-    def _accumulate(self, signals: np.ndarray, flown: np.ndarray, cut: np.ndarray) -> None:
-        """Add (count, live, B) ``signals`` to the sums, peaks and level counts; realization b
-        contributes its first ``flown[b]`` steps (all of them unless ``cut[b]``)."""
-        sumsq = np.einsum("tsb,tsb->sb", signals, signals)
-        peak = np.maximum(np.maximum.reduce(signals, axis=0),
-                          -np.minimum.reduce(signals, axis=0))
-        above = np.zeros((len(self.levels), len(flown)), dtype=np.int64)
-        for j, (s, level) in enumerate(self._live_levels):
-            if s is not None:
-                above[j] = np.count_nonzero(np.abs(signals[:, s]) > level, axis=0)
+    def _accumulate(self, first: int, count: int, flown: np.ndarray, cut: np.ndarray) -> None:
+        """Add steps first .. count - 1 to the sums, peaks and level counts; realization b
+        contributes its first ``flown[b]`` of them (all unless ``cut[b]``). The signals are
+        the rows of the buffer (the held surfaces and ``y`` of the next rows) and the
+        moving surfaces' rates (the change of their rows over a step / dt)."""
+        buf, B = self.buf, self.buf.shape[2]
+        rates = self._rates[:count - first]
+        rows = self._rate_rows
+        np.subtract(buf[first + 1:count + 1, rows], buf[first:count, rows], out=rates)
+        rates *= 1.0 / self.flight.case.dt
+        arrays = (buf[first + 1:count + 1, self._block_rows], rates)
+        S = len(self.flight.signals)
+        sumsq, peak = np.zeros((S, B)), np.zeros((S, B))
+        for values, source in zip(arrays, self._sources, strict=True):
+            if len(source):
+                signal, row = source[:, 0], source[:, 1]
+                sumsq[signal] = np.einsum("tsb,tsb->sb", values, values)[row]
+                peak[signal] = np.maximum(np.maximum.reduce(values, axis=0),
+                                          -np.minimum.reduce(values, axis=0))[row]
+        above = np.zeros((len(self.levels), B), dtype=np.int64)
+        for j, source in enumerate(self._level_sources):
+            if source is not None:
+                which, row, level = source
+                above[j] = np.count_nonzero(np.abs(arrays[which][:, row]) > level, axis=0)
         for b in np.flatnonzero(cut & (flown > 0)):
-            part = signals[:flown[b], :, b]
-            sumsq[:, b] = np.einsum("ts,ts->s", part, part)
-            peak[:, b] = np.abs(part).max(axis=0)
-            above[:, b] = [0 if s is None else np.count_nonzero(np.abs(part[:, s]) > level)
-                           for s, level in self._live_levels]
+            parts = [values[:flown[b], :, b] for values in arrays]
+            for part, source in zip(parts, self._sources, strict=True):
+                if len(source):
+                    signal, row = source[:, 0], source[:, 1]
+                    sumsq[signal, b] = np.einsum("ts,ts->s", part, part)[row]
+                    peak[signal, b] = np.abs(part).max(axis=0)[row]
+            above[:, b] = [0 if src is None else np.count_nonzero(
+                np.abs(parts[src[0]][:, src[1]]) > src[2]) for src in self._level_sources]
         flown = np.clip(flown, 0, None)
         keep = flown > 0
-        self.sumsq[self._live] += np.where(keep, sumsq, 0.0)
-        self.peak[self._live] = np.maximum(self.peak[self._live], np.where(keep, peak, 0.0))
+        self.sumsq += np.where(keep, sumsq, 0.0)
+        np.maximum(self.peak, np.where(keep, peak, 0.0), out=self.peak)
         self.above += np.where(keep, above, 0)
         self.samples += flown
 
