@@ -304,6 +304,12 @@ class BatchFlight:
             *case.profile.bounds, case.dt, flexible=case.flexible)
         self._plant_matrices = (plant.Ad, plant.Bd, plant.C, plant.D)
         self._check_faults()
+        #: The surfaces that move (the law's and the faulted ones; the others hold their
+        #: zero) and the held inputs the buffer carries: the gust, then those surfaces
+        #: (``INPUTS`` indices).
+        self.moving = sorted(set(self.columns) | {SURFACES.index(f.name) for f in case.faults
+                                                  if f.kind != "bias"})
+        self.held = (_GUST, *(_SURFACE_COLUMNS[j] for j in self.moving))
         self.signals = tuple(s for s in STATISTIC_SIGNALS if s in SURFACES or
                              s.endswith("_rate") or s in plant.outputs)
         #: The measured statistics signals (the ``y`` rows).
@@ -318,6 +324,10 @@ class BatchFlight:
         self._departure_limits = np.array([
             {"alpha": case.bounds.alpha, "q": case.bounds.q, "Z_T": case.bounds.z_t}[n]
             for n in ("alpha", "q", "Z_T") if n in self.states])
+
+    def row_of(self, held_input: int) -> int:
+        """The buffer row holding the held input ``held_input`` (an ``INPUTS`` index)."""
+        return self.layout.slices["vh"].start + self.held.index(held_input)
 
     def _check_faults(self) -> None:
         for fault in self.case.faults:
@@ -340,7 +350,7 @@ class BatchFlight:
             failed = [f for f in case.faults if f.kind == "failed"]
             if failed:
                 blocks.append(("p", len(failed)))
-        blocks += [("x", len(self.states)), ("vh", len(INPUTS))]
+        blocks += [("x", len(self.states)), ("vh", len(self.held))]
         if case.faults:
             blocks.append(("us", m))
         blocks.append(("y", len(self.measured)))
@@ -366,7 +376,8 @@ class BatchFlight:
         _, noise_on, faults_on = key
         L, case, law = self.layout, self.case, self.case.law
         Ad, Bd, C, D = matrices
-        X, VH = L.select("x"), L.select("vh")
+        X, VH = L.select("x"), np.zeros((L.width, len(INPUTS)))
+        VH[:, self.held] = L.select("vh")
         theta, gust = L.zeros(), L.zeros()
         for i, (noise, on) in enumerate(zip(case.noise, noise_on, strict=True)):
             if on:
@@ -403,7 +414,7 @@ class BatchFlight:
         v[:, _SURFACE_COLUMNS] = surfaces
         v[:, _GUST] = gust[:, 0]
         measured = y[:, [self.outputs.index(name) for name in self.measured]]
-        parts = [X @ Ad.T + v @ Bd.T, v]
+        parts = [X @ Ad.T + v @ Bd.T, v[:, self.held]]
         if L.has("us"):
             parts.append(applied)
         M = np.concatenate([*parts, measured], axis=1)
@@ -491,26 +502,23 @@ class _Run:
         self.steps = np.zeros(B, dtype=np.int64)
         self.active = np.ones(B, dtype=bool)
         self.reasons = [""] * B
-        vh, y = L.slices["vh"], L.slices["y"]
-        moving = sorted(set(flight.columns) | {SURFACES.index(f.name) for f in case.faults
-                                               if f.kind != "bias"})
-        rows = [vh.start + _SURFACE_COLUMNS[j] for j in moving]
-        #: Rows of the buffer holding the moving surfaces (the others hold their zero), whose
-        #: rates are computed; and the block of rows from the held surfaces to ``y``.
-        self._rate_rows = slice(min(rows), max(rows) + 1)
-        self._block_rows = slice(vh.start, y.stop)
-        self._rates = np.empty((self.T, max(rows) + 1 - min(rows), B))
+        y, moving = L.slices["y"], flight.moving
+        first = flight.row_of(_SURFACE_COLUMNS[moving[0]])
+        #: Rows of the buffer holding the moving surfaces, whose rates are computed; and the
+        #: block of rows from them to ``y``.
+        self._rate_rows = slice(first, first + len(moving))
+        self._block_rows = slice(first, y.stop)
+        self._rates = np.empty((self.T, len(moving), B))
         #: Each statistics signal's source: (signal index, 0 the block or 1 the rates, row).
         sources = []
         for i, name in enumerate(flight.signals):
-            if name in SURFACES:
-                sources.append((i, 0, _SURFACE_COLUMNS[SURFACES.index(name)]))
-            elif name.endswith("_rate"):
-                row = vh.start + _SURFACE_COLUMNS[SURFACES.index(name[:-len("_rate")])]
-                if self._rate_rows.start <= row < self._rate_rows.stop:
-                    sources.append((i, 1, row - self._rate_rows.start))
+            surface = name[:-len("_rate")] if name.endswith("_rate") else name
+            if surface in SURFACES:
+                j = SURFACES.index(surface)
+                if j in moving:
+                    sources.append((i, int(name != surface), moving.index(j)))
             else:
-                sources.append((i, 0, y.start - vh.start + flight.measured.index(name)))
+                sources.append((i, 0, y.start - first + flight.measured.index(name)))
         self._sources = [np.array([(i, r) for i, src, r in sources if src == which],
                                   dtype=int).reshape(-1, 2) for which in (0, 1)]
         where = {i: (src, r) for i, src, r in sources}
@@ -520,6 +528,7 @@ class _Run:
             cols = flight.columns
             self.rate_step = (case.limits.rate[cols] * case.dt)[:, None]
             self.position = case.limits.position[cols][:, None]
+            self.low = -self.position
             self.lo = np.empty((len(cols), B))
             self.hi = np.empty((len(cols), B))
             self._failed = [(f, SURFACES.index(f.name)) for f in case.faults
@@ -571,8 +580,8 @@ class _Run:
         state = L.state
         a_cols = L.slices.get("a")
         prev = L.slices["us"] if L.has("us") else slice(
-            L.slices["vh"].start + flight.columns[0], L.slices["vh"].start + flight.columns[-1]
-            + 1)
+            flight.row_of(_SURFACE_COLUMNS[flight.columns[0]]),
+            flight.row_of(_SURFACE_COLUMNS[flight.columns[-1]]) + 1)
         plant, noise = L.plant, L.noise
         noise_states = slice(noise.stop // 2, noise.stop)
         changes = flight.changes
@@ -588,8 +597,10 @@ class _Run:
                 np.subtract(previous, self.rate_step, out=self.lo)
                 np.add(previous, self.rate_step, out=self.hi)
                 applied = row[a_cols]
-                np.clip(raw, self.lo, self.hi, out=applied)
-                np.clip(applied, -self.position, self.position, out=applied)
+                np.maximum(raw, self.lo, out=applied)
+                np.minimum(applied, self.hi, out=applied)
+                np.maximum(applied, self.low, out=applied)
+                np.minimum(applied, self.position, out=applied)
                 if self._failed:
                     self._failed_surfaces(row, k)
             np.matmul(M, row[plant], out=buf[t + 1, state])
@@ -606,7 +617,7 @@ class _Run:
         for i, (fault, j) in enumerate(self._failed):
             if k < fault.step:
                 continue
-            held = row[L.slices["vh"].start + _SURFACE_COLUMNS[j]]
+            held = row[flight.row_of(_SURFACE_COLUMNS[j])]
             step = limits.rate[j] * dt
             value = np.clip(fault.value, held - step, held + step)
             row[L.slices["p"].start + i] = np.clip(value, -limits.position[j],
