@@ -9,18 +9,21 @@ stick) are the seeded, exactly sampled linear Gaussian sequences of ``fsw_gust.n
 drawn from ``numpy.random.default_rng(seed + seed_offset)`` in the order a single sequence
 draws them, so realization b is the single flight of seed b.
 
-The step is one matrix product for the whole batch. Row b of the batch holds realization b's
-loop state and this step's exogenous values,
+The step is one matrix product for the whole batch. Column b of the batch holds realization
+b's loop state and this step's exogenous values,
 
-    r_k = [x_k, v_{k-1}, (u_{k-1} of the SAS), noise states | noise draws, deterministic
-           theta_c and gust, 1 | (commands after the limits)],
+    r_k = [noise draws, noise states | deterministic theta_c and gust, 1 | (commands after
+           the limits) | x_k, v_{k-1}, (u_{k-1} of the SAS)],
 
-and every relation of the sampled loop (fsw_plant.sampled_plant, fsw_sas.control_law) is linear
-in r_k, so ``z_{k+1} = r_k M_k`` with one (R x Z) matrix per step, composed from the plant's
-and the law's matrices whenever they change (a velocity profile: every step). With actuator
-limits the commands are computed first (``r_k U_k``), clipped (rate, then position, exactly as
+``v_{k-1}`` the held inputs that move (the gust, the law's and the faulted surfaces; a
+surface nobody moves holds its zero and is left out), and every relation of the sampled loop
+(fsw_plant.sampled_plant, fsw_sas.control_law) is linear in r_k, so the next loop state and
+this step's measured statistics signals are ``M_k r_k`` with one matrix per step (and the
+noise states a small second product), composed from the plant's and the law's matrices
+whenever they change (a velocity profile: every step). With actuator limits the commands are
+computed first (``U_k r_k``), clipped (rate, then position, exactly as
 ``fsw_plant.actuators.apply_limits``: the same operations on the same numbers) into the row,
-and then ``r_k M_k``. The grouping of products differs from the single flight's, so the two
+and then ``M_k r_k``. The grouping of products differs from the single flight's, so the two
 agree to rounding (the tests ask 1e-12 relative), not bit for bit.
 
 Faults (``Fault``): a ``stuck`` surface holds the position it had when it stuck; a ``failed``
@@ -31,8 +34,9 @@ surface no longer follows. ``fly_faulted`` is the single-flight definition the b
 tested against (with no fault it is ``fly``, bit for bit).
 
 Statistics are accumulated per chunk of steps (``chunk`` rows in a preallocated time-major
-buffer), not stored per step: for each realization and ``STATISTIC_SIGNALS`` signal the sum of
-squares and the peak |value| over the steps from ``statistics_start``, the number of steps
+buffer, read where the steps wrote them), not stored per step: for each realization and
+``STATISTIC_SIGNALS`` signal the sum of squares and the peak |value| over the steps from
+``statistics_start``, the number of steps
 above each requested level, the steps with an actuator limit active, and where and why it
 departed (a departed realization stops as ``fly`` stops: its statistics end at the departing
 step, and its row flies on as zeros, ignored). Units are the paper's (rad, rad/s, g, ft/s).
