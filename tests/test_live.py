@@ -165,13 +165,16 @@ def test_a_client_watches_a_real_flight(tmp_path, capsys):
 
 def test_a_new_flight_starts_a_new_session(ros_context):
     """Stamps that go back (a plant started again) make the server start a new session: the
-    client is told (a new ``serverInfo``) before the new flight's samples, which go out from
-    t = 0 again, in order. A publisher in this process stands in for the plant."""
+    client is told (a new ``serverInfo``) before the new flight's samples, which go out in
+    order in that session, none of them in the old one. A publisher in this process stands in
+    for the plant; ``u0`` carries the flight's number. (Which of the new flight's samples the
+    decimated relay sends first depends on the ticks: its stamp may even equal the old
+    flight's last, so only the flight's number tells the flights apart.)"""
     node = rclpy.node.Node("fake_plant", context=ros_context)
     executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(node)
     publisher = node.create_publisher(JointState, topics.STATE, topics.DATA_QOS)
-    k = 0
+    k = flight = 0
 
     def publish_until(client, enough) -> list:
         """Publish 20 steps, read for 50 ms, until ``enough(received)`` (at most 30 s)."""
@@ -181,7 +184,7 @@ def test_a_new_flight_starts_a_new_session(ros_context):
         while not enough(received) and time.monotonic() < deadline:
             for _ in range(20):
                 sec, nanosec = divmod(k * 1_000_000, 1_000_000_000)
-                msg = JointState(name=["u0", "alpha", "theta", "q"], position=[0.0, k, 0, 0])
+                msg = JointState(name=["u0", "alpha", "theta", "q"], position=[flight, k, 0, 0])
                 msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
                 publisher.publish(msg)
                 k += 1
@@ -197,7 +200,7 @@ def test_a_new_flight_starts_a_new_session(ros_context):
                 assert spin_until(executor, lambda: publisher.get_subscription_count() == 1,
                                   60.0)
                 first = publish_until(client, lambda got: len(got) >= 3)
-                k = 0                                   # the plant starts again
+                k, flight = 0, 1                        # the plant starts again
                 second = publish_until(client, lambda got: sum(i.session == 1 for i in got) >= 3)
     finally:
         executor.shutdown(timeout_sec=1.0)
@@ -207,7 +210,8 @@ def test_a_new_flight_starts_a_new_session(ros_context):
     new = [stamp_ns(i.message) for i in second if i.session == 1]
     assert len(new) >= 3 and all(i.session == 0 for i in first)
     assert old == sorted(set(old)) and new == sorted(set(new))
-    assert new[0] < old[-1]                             # back in time, in a session of its own
+    assert [i.message.position[0] for i in first + second] == [
+        float(i.session) for i in first + second]       # each flight in its own session
 
 
 def test_the_plant_does_not_wait_for_the_live_view(ros_context, tmp_path):
