@@ -1,12 +1,13 @@
 """The envelope scenario through the real graph over DDS: a scheduled flight along a velocity
 profile, recorded to a bag, is the offline loop flown with the same profile and the same law
 changes, in one process and with one process per node (the scheduler then pushes to the SAS
-in another process through its parameter service); and ``fsw-envelope``'s default scenario:
-the fixed gains depart within 2 % of the linear boundary of their sampled loop, the schedule
-flies the whole ramp."""
+in another process through its parameter service); and ``fsw-envelope`` across the fixed
+gains' boundary: they depart within 2 % of the linear boundary of their sampled loop, the
+schedule flies the whole ramp. (test_envelope_x29.py: the whole ramp on x29.)"""
 
 from __future__ import annotations
 
+import itertools
 import json
 import subprocess
 import sys
@@ -44,12 +45,17 @@ def test_a_scheduled_flight_is_the_offline_loop_with_its_law_changes(tmp_path, p
     assert all(c.blend_time == 0.5 for c in samples.law_changes[1:])
 
 
-# About 95,000 graph steps (170 s alone on a quiet machine): more than the 300 s default
-# on two workers beside other tests.
+#: fsw-envelope across the fixed gains' boundary (1643 ft/s, the sampled loop's first instability
+#: above the fixed gains' 1000 ft/s; they depart about 15 ft/s after it): about 45,000 graph steps
+#: instead of the default 600 -> 2400 ft/s ramp's 95,000, the same checks.
+ACROSS = Scenario(start_ft_s=1000.0, end_ft_s=1700.0)
+
+
 @pytest.mark.timeout(600)
 def test_fsw_envelope_fixed_gains_depart_at_the_boundary_and_the_schedule_flies(tmp_path):
     out = subprocess.run([sys.executable, "-m", "fsw_bringup_scripts.envelope", "--output",
-                          str(tmp_path)], capture_output=True, text=True, timeout=600)
+                          str(tmp_path), "--start", "1000", "--end", "1700"],
+                         capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr[-3000:]
     assert {p.name for p in tmp_path.iterdir()} == listed_files("fsw-envelope")
     summary = json.loads((tmp_path / "summary.json").read_text())
@@ -59,10 +65,12 @@ def test_fsw_envelope_fixed_gains_depart_at_the_boundary_and_the_schedule_flies(
     # 0.5 s (15 ft/s) later at 30 ft/s^2: within the issue's 2 %.
     assert fixed["departure_ft_s"] is not None
     assert abs(summary["fixed_boundary"]["departure_error"]) < 0.02, summary["fixed_boundary"]
-    assert scheduled["departure_ft_s"] is None and scheduled["steps"] == 60000
+    assert scheduled["departure_ft_s"] is None and scheduled["steps"] == ACROSS.steps
     assert fixed["replay_error"] <= 1e-9 and scheduled["replay_error"] <= 1e-9
     bands = scheduled["bands"]
-    assert bands[0]["low"] == 600.0 and bands[-1]["high"] == 2400.0
+    assert bands[0]["low"] <= 1000.0 < bands[0]["high"]           # the bands span the ramp
+    assert bands[-1]["low"] < 1700.0 <= bands[-1]["high"]
+    assert all(a["high"] == b["low"] for a, b in itertools.pairwise(bands))
     assert all(b["rms"]["flaperon"] > 0.0 and b["rms"]["canard"] == 0.0 for b in bands)
     assert (tmp_path / "envelope.png").stat().st_size > 50_000
     assert "departure" in out.stdout and "per speed band" in out.stdout
@@ -90,19 +98,3 @@ def test_a_scheduled_hardware_flight_is_the_offline_loop_with_its_frame_law_chan
     assert all(c.t_ns % 25_000_000 == 0 for c in changes)      # each flies from a frame
     assert "x29 schedule" in changes[-1].law.description
     assert not result.replay.saturated.any()                   # no servo limit reached
-
-
-def test_fsw_envelope_on_x29_flies_the_whole_ramp_scheduled(tmp_path):
-    """The issue's target: fsw-envelope's 600 -> 2400 ft/s ramp on x29, the design made on the
-    hardware scheduled (1 ft/s, switched at once), without departure."""
-    out = subprocess.run([sys.executable, "-m", "fsw_bringup_scripts.envelope", "--output",
-                          str(tmp_path), "--hardware", "x29", "--flights", "scheduled"],
-                         capture_output=True, text=True, timeout=900)
-    assert out.returncode == 0, out.stderr[-3000:]
-    summary = json.loads((tmp_path / "summary.json").read_text())
-    scheduled = summary["scheduled"]
-    assert scheduled["departure_ft_s"] is None and scheduled["steps"] == 60000
-    assert scheduled["replay_error"] == 0.0 and scheduled["saturated_fraction"] == 0.0
-    assert scheduled["law_changes"] > 1500                     # every 1 ft/s
-    assert summary["scenario"]["hardware"] == "x29" and summary["scenario"]["design"] == "both"
-    assert "hardware x29" in out.stdout
