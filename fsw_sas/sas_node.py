@@ -68,15 +68,28 @@ class SasNode(Node):
 
     def __init__(self, context: Context | None = None, stop: StopFlag | None = None,
                  name: str = sas_params.NODE_NAME, **kwargs) -> None:
-        started = time.monotonic()  # discovery runs while the default gains are synthesized
+        started = time.monotonic()
         super().__init__(name, context=context, **kwargs)
-        params.declare(self, sas_params.SPECS)
+        # The endpoints first, the default gains (synthesized: 0.3-0.4 s, scipy's import
+        # most of it) after them: discovery matches the endpoints meanwhile, and a plant
+        # whose loop stalled publishes its step again to the new reader, which holds it until
+        # the node spins.
+        params.declare(self, [spec for spec in sas_params.SPECS if spec.lazy_default is None])
+        self.samples_topic = FEEDBACK[self.get_parameter("feedback").value]
+        qos = topics.DATA_QOS
+        self._pub = self.create_publisher(JointState, topics.SURFACES, qos)
+        self._pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS,
+                                               topics.DIAGNOSTICS_DEPTH)
+        self._pub_changes = self.create_publisher(DiagnosticArray, topics.GAIN_CHANGES, qos)
+        self.create_subscription(JointState, self.samples_topic, self._on_sample, qos, raw=True)
+        self._command_sub = self.create_subscription(
+            TwistStamped, topics.PITCH_RATE_COMMAND, self._on_command, qos, raw=True)
+        params.declare(self, [spec for spec in sas_params.SPECS if spec.lazy_default])
         v = params.read_all(self, sas_params.SPECS)
         try:
             law = sas_params.make_law(v)
         except LawError as err:
             raise ValueError(f"parameter gains: {err}") from None
-        self.samples_topic = FEEDBACK[v["feedback"]]
         self.protocol = SasProtocol(law, sas_params.settings(v), self.samples_topic,
                                     topics.PITCH_RATE_COMMAND, time.monotonic,
                                     v["velocity_ft_s"], started)
@@ -90,15 +103,6 @@ class SasNode(Node):
                                         (topics.COMMAND_FRAME,))
         self.messages = MessageCounts()
         self._writers: dict[tuple[str, ...], JointStateWriter] = {}
-        qos = topics.DATA_QOS
-        self._pub = self.create_publisher(JointState, topics.SURFACES, qos)
-        self._pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS,
-                                               topics.DIAGNOSTICS_DEPTH)
-        self._pub_changes = self.create_publisher(DiagnosticArray, topics.GAIN_CHANGES, qos)
-        self.create_subscription(JointState, self.samples_topic, self._on_sample, qos, raw=True)
-        self._command_sub = self.create_subscription(
-            TwistStamped, topics.PITCH_RATE_COMMAND, self._on_command, qos, raw=True)
-        self._command_counts: tuple[int, int] | None = None
         self.create_timer(1.0, self._publish_diagnostics)
         self.create_timer(0.02, self._on_watchdog)
 
@@ -147,13 +151,11 @@ class SasNode(Node):
             self._do(self.protocol.on_command(msg.sec, msg.nanosec, msg.values[4]))
 
     def _on_watchdog(self) -> None:
-        """Whether a command publisher exists (an event when the counts changed), then the
-        protocol's command watchdog."""
-        counts = (self._command_sub.get_publisher_count(),
-                  self.count_publishers(topics.PITCH_RATE_COMMAND))
-        if counts != self._command_counts:
-            self._command_counts = counts
-            self._do(self.protocol.on_graph(SasGraph(command_source=max(counts) > 0)))
+        """Whether a command publisher exists (the protocol's graph event), then its command
+        watchdog."""
+        source = (self._command_sub.get_publisher_count() > 0
+                  or self.count_publishers(topics.PITCH_RATE_COMMAND) > 0)
+        self._do(self.protocol.on_graph(SasGraph(command_source=source)))
         self._do(self.protocol.on_tick())
 
     # -- actions ---------------------------------------------------------------------------

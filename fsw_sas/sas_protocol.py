@@ -7,8 +7,9 @@ Events (each returns a list of ``fsw_plant.contract.actions.Action``): ``on_samp
 nanosec, names, values)`` (a well-formed measurement or state sample, the paper's units),
 ``on_command(sec, nanosec, theta_c)`` (a well-formed pitch-rate command, rad/s), ``on_tick()``
 (the command watchdog), ``on_graph(SasGraph)`` (whether a pitch-rate command publisher
-exists, as the node sees the graph), ``change_law(law)`` (new gains, already validated),
-``update_settings(SasSettings)`` and ``reject(topic, rejection)``. The wall clock (s) is a
+exists, as the node sees the graph when it looks: every watchdog tick), ``change_law(law)``
+(new gains, already validated), ``update_settings(SasSettings)`` and ``reject(topic,
+rejection)``. The wall clock (s) is a
 callable given at construction.
 
 Actions: ``Answer(sec, nanosec, surfaces, u)`` (publish the surfaces u, rad, stamped like the
@@ -31,7 +32,10 @@ up to ``join_grace`` s, so that a gust node started with the SAS commands from t
 a later one (a SAS that joins a running loop, e.g. a restarted one) only until the SAS has been
 up for ``DISCOVERY_ROUND_S`` (``fsw_plant.contract.discovery``; at most ``join_grace``): a gust
 node flying in that loop was running before this SAS and has been discovered by then, so none
-seen means none there.
+seen means none there. Either wait ends only at a look at the graph (``on_graph``) taken after
+it: a sample taken before the node first looked (a restarted SAS whose first sample waited in
+its reader while it started) waits for that look, and is not flown with theta_c = 0 on a view
+older than the wait.
 
 Stamps (``fsw_plant.contract.checks.StampTracker``): the first sample may carry any stamp
 >= 0 (a SAS may join a running plant); later samples and commands are refused more than
@@ -187,6 +191,7 @@ class SasProtocol:
         self._command_known = False
         self._command_at = -math.inf
         self._joining = True
+        self._graph_at = -math.inf
 
     @property
     def commands_waiting(self) -> int:
@@ -268,8 +273,9 @@ class SasProtocol:
         return []
 
     def on_graph(self, graph: SasGraph) -> list[Action]:
-        """What the node knows of the graph changed."""
+        """What the node sees of the graph now (it looks every watchdog tick)."""
         self.command_source = graph.command_source
+        self._graph_at = self.clock()
         return []
 
     # -- samples ---------------------------------------------------------------------------
@@ -316,7 +322,7 @@ class SasProtocol:
                 now - self._command_at < self.settings.command_timeout
                 and not any(stamp > t_ns for stamp in self._commands))
             joining = self._joining and not self._command_known and self.answered == 0 \
-                and now < self._join_deadline(t_ns)
+                and self._joins(t_ns, now)
             if not self.command_lost and (source or joining):
                 self._pending = (t_ns, sec, nanosec, y)
                 return []
@@ -353,7 +359,7 @@ class SasProtocol:
             self._command_known = True
             return []                 # late, its publisher alive: keep waiting
         if not self._command_known:   # none yet: one starting with the SAS may appear
-            if self.clock() < self._join_deadline(self._pending[0]):
+            if self._joins(self._pending[0], self.clock()):
                 return []
             pending, self._pending = self._pending, None
             return self._answer(*pending, 0.0)
@@ -366,6 +372,12 @@ class SasProtocol:
                                f"{waited:.3f} s and no command publisher left: theta_c = 0 "
                                "until commands arrive"),
                 *self._answer(*pending, 0.0)]
+
+    def _joins(self, t_ns: int, now: float) -> bool:
+        """Whether the first sample, stamped ``t_ns``, still waits at ``now`` for a command
+        publisher to appear: before its deadline, or until the graph is looked at after it."""
+        deadline = self._join_deadline(t_ns)
+        return now < deadline or self._graph_at < deadline
 
     def _join_deadline(self, t_ns: int) -> float:
         """Until when (``clock``'s time) the first sample, stamped ``t_ns``, waits for a

@@ -198,6 +198,7 @@ def test_the_first_sample_waits_the_join_grace_for_a_command_publisher(law):
     lone = make(law, alone, join_grace=1.0)
     assert sample(lone, 0) == []
     alone.now = 100.0                             # past the grace: flown with theta_c = 0
+    alone.see(commands=False)                     # (the node looks at the graph each tick)
     assert len(without_changes(lone.on_tick())) == 1 and not lone.command_lost
     assert len(sample(lone, 1)) == 1              # later samples do not wait
 
@@ -214,6 +215,8 @@ def test_a_sas_joining_a_running_loop_waits_one_discovery_round(law):
     world.now += DISCOVERY_ROUND_S - 0.1 - 0.01
     assert protocol.on_tick() == []
     world.now += 0.02
+    assert protocol.on_tick() == []               # not on a view older than the round ...
+    world.see(commands=False)                     # ... but at the next look
     (answer,) = without_changes(protocol.on_tick())
     assert answer.nanosec == 700 * DT_NS and answer.u == law.command(
         np.array(y_of(700)), np.zeros(1), 0.0).tolist() and not protocol.command_lost
@@ -221,6 +224,7 @@ def test_a_sas_joining_a_running_loop_waits_one_discovery_round(law):
     late.see(commands=False)
     restarted = make(law, late, join_grace=1.0)
     late.now += DISCOVERY_ROUND_S                 # its first sample after the round
+    late.see(commands=False)                      # and after a look at the graph
     assert len(sample(restarted, 700)) == 1       # at once
     paired = World()
     paired.see(commands=False)
@@ -232,6 +236,29 @@ def test_a_sas_joining_a_running_loop_waits_one_discovery_round(law):
     assert with_gust.on_tick() == []              # its command is waited for, as always
     (answer,) = command(with_gust, 700, 0.02)
     assert answer.u == law.command(np.array(y_of(700)), np.zeros(1), 0.02).tolist()
+
+
+def test_a_sample_taken_before_the_first_look_at_the_graph_waits_for_it(law):
+    """A restarted SAS takes the sample its reader held while the node started (the gains'
+    synthesis outlasts the discovery round) before its first watchdog tick looked at the
+    graph: the sample waits for that look, which may show the gust node (a bench restart
+    with the gust node flew its first step with theta_c = 0 before this rule)."""
+    world = World()
+    protocol = SasProtocol(law, SasSettings(join_grace=1.0), "/fsw/measurements",
+                           "/fsw/pitch_rate_command", world.clock, math.nan)
+    world.now += DISCOVERY_ROUND_S + 0.2          # the node spins only now
+    assert sample(protocol, 700) == [] and protocol.on_tick() == []
+    assert protocol.on_graph(SasGraph(command_source=True)) == []
+    assert protocol.on_tick() == []               # the gust node's command is waited for
+    (answer,) = command(protocol, 700, 0.02)
+    assert answer.u == law.command(np.array(y_of(700)), np.zeros(1), 0.02).tolist()
+    alone = SasProtocol(law, SasSettings(join_grace=1.0), "/fsw/measurements",
+                        "/fsw/pitch_rate_command", world.clock, math.nan)
+    world.now += DISCOVERY_ROUND_S + 0.2
+    assert sample(alone, 700) == []
+    assert alone.on_graph(SasGraph(command_source=False)) == []
+    (answer,) = without_changes(alone.on_tick())  # none there: theta_c = 0 at that look
+    assert answer.u == law.command(np.array(y_of(700)), np.zeros(1), 0.0).tolist()
 
 
 def test_commands_ahead_of_the_graph_event_are_waited_for(law):
