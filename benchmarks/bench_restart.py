@@ -15,7 +15,12 @@ timeout holding its failsafe, a new SAS is spawned. The restart time is from tha
 an observer on the plant's host receives the state after the one the loop stalled at (the
 plant advanced on the new SAS's first answer): the new process's Python start and imports,
 discovery, the plant's republished step and the SAS's join. ``--restarts`` restarts per
-layout, one graph each; min, median and max are printed.
+layout, one graph each; min, median and max are printed, and with ``--markdown`` a table.
+
+In the two local layouts the restarted SAS runs under a probe (``TIMELINE``, the node's
+``main`` with marks) and where its time goes is printed, the median from the spawn of each
+mark: the interpreter up, rclpy and the node's imports, the rclpy context, the node created
+(its endpoints, then the default gains' synthesis), its first sample and its first answer.
 
 In the two local layouts the observer also records the measurements, the commands and the
 surfaces, and checks the pairing: every answer of the restarted SAS that it saw, the first
@@ -26,6 +31,7 @@ without a gust node) and the SAS's previous answer (zero for its first).
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import signal
 import statistics
@@ -54,6 +60,40 @@ DOMAIN = 18
 #: Wall time between killing the SAS and spawning the new one, s.
 GAP_S = 1.5
 GUST = ("gust_type:=dryden", "seed:=4")
+#: The restarted SAS: the node's ``main`` with monotonic marks (one clock for every process),
+#: written as JSON to the file named by ``$RESTART_MARKS`` at its first answer.
+TIMELINE = """
+import json, os, sys, time
+marks = {"interpreter up": time.monotonic()}
+import rclpy
+marks["rclpy imported"] = time.monotonic()
+from fsw_plant.contract import runtime
+from fsw_sas import sas_node
+from fsw_sas.sas_protocol import Answer
+marks["node module imported"] = time.monotonic()
+init_context = runtime.init_context
+def timed_init(*args, **kwargs):
+    context = init_context(*args, **kwargs)
+    marks["rclpy context"] = time.monotonic()
+    return context
+runtime.init_context = timed_init
+class Timed(sas_node.SasNode):
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        marks["node created"] = time.monotonic()
+    def _on_sample(self, data):
+        marks.setdefault("first sample", time.monotonic())
+        super()._on_sample(data)
+    def _do(self, actions):
+        super()._do(actions)
+        if "first answer" not in marks and any(isinstance(a, Answer) for a in actions):
+            marks["first answer"] = time.monotonic()
+            with open(os.environ["RESTART_MARKS"], "w") as f:
+                json.dump(marks, f)
+sas_node.SasNode = Timed
+sys.argv = ["sas_node", "--ros-args"]
+raise SystemExit(sas_node.main())
+"""
 
 
 def stamp(msg) -> int:
@@ -107,10 +147,12 @@ def spin(executor, until, timeout: float) -> bool:
     return until()
 
 
-def local(layout: str, restarts: int) -> tuple[list[float], list[str]]:
-    """Restart times (s) and pairing problems of the ``alone`` or ``gust`` layout."""
+def local(layout: str, restarts: int, marks_file: Path
+          ) -> tuple[list[float], list[str], list[dict[str, float]]]:
+    """Restart times (s), pairing problems and the restarted SAS's marks (s from its spawn)
+    of the ``alone`` or ``gust`` layout."""
     os.environ["ROS_DOMAIN_ID"] = str(DOMAIN)
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "RESTART_MARKS": str(marks_file)}
     context = init_context()
     executor = make_executor("events", context)
     observer = Observer(context)
@@ -123,7 +165,7 @@ def local(layout: str, restarts: int) -> tuple[list[float], list[str]]:
                                       stderr=subprocess.DEVNULL))
         return procs[-1]
 
-    times, problems = [], []
+    times, problems, timelines = [], [], []
     try:
         if gust:
             start(module_argv("fsw_gust.gust_node", *GUST))
@@ -137,13 +179,16 @@ def local(layout: str, restarts: int) -> tuple[list[float], list[str]]:
             spin(executor, lambda: False, GAP_S)
             stalled = observer.last()
             spawned = time.monotonic()
-            sas = start(module_argv("fsw_sas.sas_node"))
+            marks_file.unlink(missing_ok=True)
+            sas = start([sys.executable, "-c", TIMELINE])
             if not spin(executor, lambda s=stalled: observer.last() > s, 30.0):
                 raise SystemExit(f"bench_restart: no resume in the {layout} layout")
             times.append(observer.arrival[min(k for k in observer.arrival if k > stalled)]
                          - spawned)
             spin(executor, lambda s=stalled: observer.last() > s + 500_000_000, 30.0)
             problems += pairing(observer, stalled, gust)
+            marks = json.loads(marks_file.read_text())
+            timelines.append({name: t - spawned for name, t in marks.items()})
     finally:
         for proc in procs:
             if proc.poll() is None:
@@ -157,7 +202,7 @@ def local(layout: str, restarts: int) -> tuple[list[float], list[str]]:
         executor.shutdown(timeout_sec=1.0)
         observer.destroy_node()
         context.try_shutdown()
-    return times, problems
+    return times, problems, timelines
 
 
 def pairing(observer: Observer, stalled: int, gust: bool) -> list[str]:
@@ -223,28 +268,59 @@ def hosts(restarts: int) -> list[float]:
     return times
 
 
+LAYOUT_NAMES = {"alone": "plant alone", "gust": "with the gust node",
+                "hosts": "across hosts (3 namespaces)"}
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--restarts", type=int, default=5)
     p.add_argument("--layouts", default="alone,gust,hosts")
+    p.add_argument("--markdown", action="store_true",
+                   help="also print the results as docs/benchmarks.md's tables")
     args = p.parse_args()
     layouts = args.layouts.split(",")
-    unknown = set(layouts) - {"alone", "gust", "hosts"}
+    unknown = set(layouts) - set(LAYOUT_NAMES)
     if unknown or args.restarts < 1:
         p.error(f"--layouts: choose from alone, gust, hosts (got {sorted(unknown)}); "
                 "--restarts >= 1")
+    load = os.getloadavg()[0]
     print(f"restarted SAS, spawn to the loop's next state ({args.restarts} restarts, "
-          f"{GAP_S:g} s after the kill)")
-    for layout in layouts:
-        if layout == "hosts":
-            times, problems = hosts(args.restarts), []
-        else:
-            times, problems = local(layout, args.restarts)
-        print(f"  {layout:6s} min {min(times):.2f} s  median {statistics.median(times):.2f} s"
-              f"  max {max(times):.2f} s   ({', '.join(f'{t:.2f}' for t in times)})"
-              + ("" if layout == "hosts" else
-                 f"; pairing {'ok' if not problems else 'BROKEN: ' + problems[0]}"),
-              flush=True)
+          f"{GAP_S:g} s after the kill; load average {load:.1f})")
+    rows, timelines = [], {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for layout in layouts:
+            if layout == "hosts":
+                times, problems = hosts(args.restarts), []
+            else:
+                times, problems, timelines[layout] = local(layout, args.restarts,
+                                                           Path(tmp) / "marks.json")
+            pairing_note = "" if layout == "hosts" else (
+                "ok" if not problems else "BROKEN: " + problems[0])
+            rows.append((layout, times, pairing_note))
+            print(f"  {layout:6s} min {min(times):.2f} s  median {statistics.median(times):.2f}"
+                  f" s  max {max(times):.2f} s   ({', '.join(f'{t:.2f}' for t in times)})"
+                  + (f"; pairing {pairing_note}" if pairing_note else ""), flush=True)
+            for name in timelines.get(layout, [{}])[0]:
+                ts = [marks[name] for marks in timelines[layout]]
+                print(f"         {name:22s} {statistics.median(ts):.3f} s "
+                      f"({min(ts):.3f}-{max(ts):.3f})")
+    load = max(load, os.getloadavg()[0])
+    if args.markdown:
+        print("\n| layout | median | range | restarts | pairing |\n|---|---|---|---|---|")
+        for layout, times, note in rows:
+            print(f"| {LAYOUT_NAMES[layout]} | {statistics.median(times):.2f} s | "
+                  f"{min(times):.2f}-{max(times):.2f} s | {len(times)} | "
+                  f"{note or 'not checked'} |")
+        if timelines:
+            names = list(next(iter(timelines.values()))[0])
+            print("\n| from the spawn to | " + " | ".join(LAYOUT_NAMES[k] for k in timelines)
+                  + " |\n" + "|---" * (len(timelines) + 1) + "|")
+            for name in names:
+                print(f"| {name} | " + " | ".join(
+                    f"{statistics.median(m[name] for m in runs):.2f} s"
+                    for runs in timelines.values()) + " |")
+        print(f"\n(load average up to {load:.1f} during the run)")
     return 0
 
 
