@@ -9,7 +9,10 @@ layout's panel tree splits the window, and draws each panel from the bag's messa
 - a plot panel: each series' message path (``/topic.field[i].field``, optionally
   ``.@derivative``) evaluated on every message of its topic in the bag, against the message's
   stamp in simulation time (the log time fsw-live gives it), over the panel's sliding window
-  (the last ``followingViewWidth`` s), with the series' label and colour;
+  (the last ``followingViewWidth`` s), with the series' colour and label (a ``position[i]``
+  of a message with a ``name`` array, the surfaces', is labelled with the ``name[i]`` the
+  bag's messages carry, e.g. ``canard``, where Foxglove shows the layout's ``surface i``; a
+  series without a sample says so);
 - the diagnostics summary: the newest status of each node (level and message);
 - the plant's status: the newest key/values of the plant (``selectedHardwareId``);
 - the raw-message panel: the newest law change's fields.
@@ -100,13 +103,25 @@ def series_points(path: MessagePath, messages: list) -> tuple[np.ndarray, np.nda
     return x, y
 
 
+def series_label(path: MessagePath, label: str, messages: list, drawn: int) -> str:
+    """The legend's label of a series (see the module docstring)."""
+    if not drawn:
+        return f"{label} (no samples)"
+    name, index = path.fields[-1]
+    if name != "position" or index is None:
+        return label
+    names = dict.fromkeys(m.name[index] for m in messages if index < len(m.name))
+    return "/".join(names) + (" rate" if path.derivative else "")
+
+
 def draw_plot(ax, config: dict, messages: dict[str, list]) -> None:
     ends = []
     for series in config["paths"]:
         path = MessagePath.parse(series["value"])
         x, y = series_points(path, messages[path.topic])
-        ax.plot(x, y, color=series.get("color"), label=series.get("label", series["value"]),
-                linewidth=1.0)
+        label = series_label(path, series.get("label", series["value"]), messages[path.topic],
+                             len(x))
+        ax.plot(x, y, color=series.get("color"), label=label, linewidth=1.0)
         if len(x):
             ends.append(x[-1])
     if ends:

@@ -6,6 +6,9 @@ from __future__ import annotations
 
 import json
 import struct
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -138,3 +141,37 @@ def test_the_layout_file_is_json_with_the_export_keys():
         exported = json.load(handle)
     assert set(exported) == {"configById", "globalVariables", "userNodes", "playbackConfig",
                              "layout"}
+
+
+def documented_commands() -> list[list[str]]:
+    """The two commands docs/live.md says made docs/live.png (the flight, the rendering)."""
+    text = (Path(__file__).resolve().parents[1] / "docs" / "live.md").read_text()
+    lines = [line.split() for line in text.splitlines()
+             if (line.startswith("    fsw-run ") and "--bag" in line)
+             or line.startswith("    python -m fsw_bringup_scripts.live_figure")]
+    assert [line[0] for line in lines] == ["fsw-run", "python"], lines
+    return lines
+
+
+def test_the_documented_picture_commands_draw_a_short_flight(tmp_path):
+    """docs/live.md's two commands, the flight shortened to 0.2 s: the bag renders, the
+    surface series named from the bag (the design point's canard) and the second empty."""
+    flight, figure = documented_commands()
+    flight[flight.index("--duration") + 1] = "0.2"
+    bag, png = tmp_path / "live_bag", tmp_path / "live.png"
+    flight[flight.index("--bag") + 1] = str(bag)
+    figure[figure.index("--bag") + 1], figure[figure.index("--output") + 1] = str(bag), str(png)
+    done = subprocess.run([sys.executable, "-m", "fsw_bringup_scripts.run", *flight[1:]],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    done = subprocess.run([sys.executable, *figure[1:]], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0 and done.stderr == "", done.stderr[-2000:]
+    assert struct.unpack(">II", png.read_bytes()[16:24]) == (1600, 900)
+    surfaces = live_figure.read_bag(bag, {topics.SURFACES})[topics.SURFACES]
+    labels = []
+    for index in (0, 1):
+        path = MessagePath.parse(live_layout.surface(index))
+        x, _ = live_figure.series_points(path, surfaces)
+        labels.append(live_figure.series_label(path, f"surface {index}", surfaces, len(x)))
+    assert len(surfaces) == 201 and labels == ["canard", "surface 1 (no samples)"]
