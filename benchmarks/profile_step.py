@@ -96,7 +96,8 @@ def node_of(pid: int) -> str:
     return argv[argv.index(b"--nodes") + 1].decode()
 
 
-def profile(layout: str, steps: int, window: int, rate: int, py_spy: str) -> None:
+def profile(layout: str, steps: int, window: int, rate: int, py_spy: str,
+            markdown: bool = False) -> None:
     argv = [sys.executable, "-m", "fsw_bringup_scripts.run", "--nodes", "plant,sas,injector",
             "--processes", "one" if layout == "one" else "per-node", "--design", "flexible",
             "--duration", str(steps * 0.001)]
@@ -146,7 +147,7 @@ def profile(layout: str, steps: int, window: int, rate: int, py_spy: str) -> Non
     if match is None:
         raise SystemExit(f"profile_step: no steps/s in the output:\n{''.join(lines)}")
     steps_per_s = float(match.group(1))
-    print_table(layout, steps_per_s, elapsed, used, samples)
+    print_table(layout, steps_per_s, elapsed, used, samples, markdown)
 
 
 def read_samples(path: Path) -> Counter:
@@ -164,26 +165,40 @@ def read_samples(path: Path) -> Counter:
 
 
 def print_table(layout: str, steps_per_s: float, elapsed: float,
-                used: dict[str, tuple[float, float]], samples: dict[str, Counter]) -> None:
+                used: dict[str, tuple[float, float]], samples: dict[str, Counter],
+                markdown: bool = False) -> None:
     """The main thread's CPU split by its samples, the other threads' (DDS's own: receiving,
-    heartbeats, discovery) beside it."""
+    heartbeats, discovery) beside it; as text, or with ``markdown`` as a table for
+    docs/benchmarks.md (with the load average)."""
     flown = steps_per_s * elapsed
-    print(f"\n{'one process' if layout == 'one' else 'one process per node'}: "
-          f"{steps_per_s:.0f} steps/s (whole run, py-spy attached for {elapsed:.1f} s); "
-          "CPU us per step")
-    print(f"  {'process':12s} {'node':10s} " + " ".join(f"{c:>8s}" for c in COLUMNS)
-          + f" {'total':>8s}")
+    rows: list[tuple[str, str, list[float | None], float]] = []
     for process, counts in samples.items():
         total_samples = sum(counts.values()) or 1
         process_cpu, main_cpu = (seconds / flown * 1e6 for seconds in used[process])
         for node in sorted({n for n, _ in counts}, key=lambda n: -sum(
                 v for (m, _), v in counts.items() if m == n)):
             row = [counts[(node, c)] / total_samples * main_cpu for c in COLUMNS]
-            print(f"  {process:12s} {node:10s} " + " ".join(f"{v:8.1f}" for v in row)
-                  + f" {sum(row):8.1f}")
-        print(f"  {process:12s} {'DDS threads':10s} {'':>{9 * len(COLUMNS) - 1}s} "
-              f"{process_cpu - main_cpu:8.1f}")
-        print(f"  {process:12s} {'all':10s} {'':>{9 * len(COLUMNS) - 1}s} {process_cpu:8.1f}")
+            rows.append((process, node, row, sum(row)))
+        rows.append((process, "DDS threads", [None] * len(COLUMNS), process_cpu - main_cpu))
+        rows.append((process, "all", [None] * len(COLUMNS), process_cpu))
+    title = (f"{'one process' if layout == 'one' else 'one process per node'}: "
+             f"{steps_per_s:.0f} steps/s (whole run, py-spy attached for {elapsed:.1f} s; "
+             f"load average {os.getloadavg()[0]:.1f}); CPU us per step")
+    if markdown:
+        print(f"\n{title}\n\n| process | node | " + " | ".join(COLUMNS) + " | total |\n"
+              + "|---" * (len(COLUMNS) + 3) + "|")
+        for process, node, row, total in rows:
+            cells = ["" if v is None else f"{v:.1f}" for v in row]
+            strong = "**" if node == "all" else ""
+            print(f"| {process} | {node} | " + " | ".join(cells)
+                  + f" | {strong}{total:.1f}{strong} |")
+        return
+    print(f"\n{title}")
+    print(f"  {'process':12s} {'node':10s} " + " ".join(f"{c:>8s}" for c in COLUMNS)
+          + f" {'total':>8s}")
+    for process, node, row, total in rows:
+        cells = " ".join(f"{'':>8s}" if v is None else f"{v:8.1f}" for v in row)
+        print(f"  {process:12s} {node:10s} {cells} {total:8.1f}")
 
 
 def main() -> int:
@@ -192,6 +207,8 @@ def main() -> int:
     p.add_argument("--window", type=int, default=6, help="s (whole seconds: py-spy's)")
     p.add_argument("--rate", type=int, default=250)
     p.add_argument("--layout", choices=("one", "per-node", "both"), default="both")
+    p.add_argument("--markdown", action="store_true",
+                   help="print the tables in markdown (docs/benchmarks.md)")
     args = p.parse_args()
     if args.steps < 1000 or args.window < 1 or args.rate < 1:
         p.error("--steps must be >= 1000, --window >= 1 and --rate >= 1")
@@ -199,7 +216,7 @@ def main() -> int:
     if not Path(py_spy).exists():
         p.error("py-spy is not installed (pip install py-spy)")
     for layout in (("one", "per-node") if args.layout == "both" else (args.layout,)):
-        profile(layout, args.steps, args.window, args.rate, py_spy)
+        profile(layout, args.steps, args.window, args.rate, py_spy, args.markdown)
     return 0
 
 
