@@ -10,7 +10,8 @@ nodes' defaults but the ones named):
 - ``hosts``: the three on three namespaced hosts (``tests/host_graph.py``; needs root): UDPv4
   over the links, multicast discovery.
 
-Once the loop runs, the SAS is killed (SIGKILL); 1.5 s later, the plant in its lockstep
+Once the loop runs, the SAS is killed (SIGKILL); 1.5 s later (and once the observer has had no
+newer state for 0.5 s: it has caught up with the stalled loop), the plant in its lockstep
 timeout holding its failsafe, a new SAS is spawned. The restart time is from that spawn until
 an observer on the plant's host receives the state after the one the loop stalled at (the
 plant advanced on the new SAS's first answer): the new process's Python start and imports,
@@ -59,6 +60,8 @@ from fsw_sas.designs import design_law  # noqa: E402
 DOMAIN = 18
 #: Wall time between killing the SAS and spawning the new one, s.
 GAP_S = 1.5
+#: The observer has caught up with a stalled loop once no newer state came for this long, s.
+CAUGHT_UP_S = 0.5
 GUST = ("gust_type:=dryden", "seed:=4")
 #: The restarted SAS: the node's ``main`` with monotonic marks (one clock for every process),
 #: written as JSON to the file named by ``$RESTART_MARKS`` at its first answer.
@@ -106,6 +109,8 @@ class Observer(Node):
     def __init__(self, context) -> None:
         super().__init__("restart_observer", context=context)
         self.arrival: dict[int, float] = {}
+        #: When the newest stamp so far arrived (monotonic s).
+        self.newest_at = time.monotonic()
         self.measurements: dict[int, dict[str, float]] = {}
         self.commands: dict[int, float] = {}
         self.surfaces: list[tuple[int, np.ndarray]] = []
@@ -117,7 +122,10 @@ class Observer(Node):
                                  qos)
 
     def _on_state(self, msg: JointState) -> None:
-        self.arrival.setdefault(stamp(msg), time.monotonic())
+        k = stamp(msg)
+        if k > self.last():
+            self.newest_at = time.monotonic()
+        self.arrival.setdefault(k, time.monotonic())
 
     def _on_measurement(self, msg: JointState) -> None:
         values = from_si(msg.name, msg.position)
@@ -177,6 +185,9 @@ def local(layout: str, restarts: int, marks_file: Path
             sas.send_signal(signal.SIGKILL)
             sas.wait()
             spin(executor, lambda: False, GAP_S)
+            # The step the loop stalled at: the newest state once no newer one has come for
+            # CAUGHT_UP_S (an observer behind the plant on a loaded machine catches up first).
+            spin(executor, lambda: time.monotonic() - observer.newest_at >= CAUGHT_UP_S, 30.0)
             stalled = observer.last()
             spawned = time.monotonic()
             marks_file.unlink(missing_ok=True)
