@@ -6,7 +6,12 @@ refused (``past`` / ``future``); a second answer to a step goes to the ``SourceA
 
 - No surfaces within ``lockstep_timeout`` s of wall time: lockstep timeout (ERROR), the
   failsafe surfaces are held and sample k is published again every ``lockstep_timeout`` s until
-  a SAS answers (the time reported is the time since sample k was first published).
+  a SAS answers (the time reported is the time since sample k was first published). The
+  timeout is declared by the second watchdog tick that finds the deadline passed, never the
+  first: a process that stood still for longer than the timeout (a loaded machine) runs its
+  overdue timer before the answers that arrived meanwhile (rclpy's executors serve ready
+  timers first), and those answers are served before the next tick. A timeout therefore comes
+  up to one watchdog period late, and an answer that did arrive in time is never timed out.
 - While no answer to step 0 has come, step 0 is published again every ``START_REPUBLISH_S``
   (a peer that matched just after it went out gets it); after ``lockstep_timeout`` +
   ``STATUS_PERIOD_S`` without an answer it is a lockstep timeout like any other.
@@ -60,6 +65,8 @@ class LockstepStepper:
         self._surface_answer: object = ()
         self._gust_answer: float | None = None
         self._start_said = core.created
+        #: The step (k, when it was published) a tick first found past its deadline.
+        self._overdue: tuple[int, float] | None = None
 
     def on_surfaces(self, t_ns: int | Rejection, names: Sequence[str],
                     values: Sequence[float]) -> list[Action]:
@@ -139,6 +146,9 @@ class LockstepStepper:
             if waited < settings.lockstep_timeout + STATUS_PERIOD_S:
                 return [*actions, core.publish(again=True)]
         if now - core.last_publish < settings.lockstep_timeout:
+            return actions
+        if self._overdue != (core.k, core.last_publish):
+            self._overdue = (core.k, core.last_publish)   # what has arrived is served first
             return actions
         core.timeouts += 1
         core.timeout_reason = (f"lockstep timeout: no surfaces for t = "

@@ -91,6 +91,13 @@ def quiet(actions: list) -> list:
     return [a for a in actions if not (isinstance(a, Log) and a.level == "info")]
 
 
+def past_the_deadline(protocol: PlantProtocol) -> list:
+    """The watchdog ticks once the lockstep deadline has passed: the first only notes it (the
+    answers that arrived meanwhile are served before the next tick), the second acts."""
+    assert quiet(protocol.on_tick()) == []
+    return protocol.on_tick()
+
+
 def test_step_zero_waits_for_the_peers_and_a_quiet_graph():
     world = World()
     protocol = make(world)
@@ -256,7 +263,7 @@ def test_lockstep_timeout_engages_the_failsafe_and_the_sas_resumes(failsafe):
     protocol = started(world, failsafe=failsafe)
     surfaces(protocol, 0, canard=0.002)
     world.now += 1.0
-    actions = protocol.on_tick()
+    actions = past_the_deadline(protocol)
     assert kinds(actions) == [Log, Log, Report, Publish]
     assert actions[-1] == Publish(1)            # the same step again, not advanced
     assert protocol.failsafe_active and protocol.timeouts == 1 and protocol.k == 1
@@ -267,6 +274,20 @@ def test_lockstep_timeout_engages_the_failsafe_and_the_sas_resumes(failsafe):
     actions = surfaces(protocol, 1)
     assert kinds(actions) == [Log, Publish] and "after 0.300 s of failsafe" in actions[0].text
     assert not protocol.failsafe_active and protocol.recoveries == [pytest.approx(0.3)]
+
+
+def test_an_answer_served_after_the_first_overdue_tick_is_no_timeout():
+    """A plant that stood still past the deadline (a loaded machine) runs its overdue watchdog
+    before the answer that came meanwhile: that answer flies the step, no timeout."""
+    world = World()
+    protocol = started(world)
+    surfaces(protocol, 0)
+    world.now += 1.5                               # stood still 1.5 s, the answer waiting
+    assert quiet(protocol.on_tick()) == []         # the overdue timer runs first
+    assert surfaces(protocol, 1) == [Publish(2)]   # then the answer: the step flies
+    world.now += 0.05
+    assert quiet(protocol.on_tick()) == []
+    assert protocol.timeouts == 0 and not protocol.failsafe_active and protocol.k == 2
 
 
 def test_departure_stops_the_integration_and_keeps_the_last_state():
@@ -547,7 +568,7 @@ def test_settings_changed_mid_run():
     np.testing.assert_array_equal(protocol.plant.Ad, reference.Ad)   # re-linearized, state kept
     np.testing.assert_array_equal(protocol.plant.x, reference.x)
     world.now += 1.0                               # the new failsafe: neutral
-    protocol.on_tick()
+    past_the_deadline(protocol)
     assert protocol.failsafe_active and protocol.plant.held_surfaces()[1] == 0.0
     surfaces(protocol, 3)
     reference.hold_surfaces(np.zeros(2))
@@ -668,7 +689,7 @@ def test_hardware_neutral_failsafe_commands_zero_and_limits_are_the_servos():
     surfaces(protocol, 0, canard=0.003)            # flies to the next frame
     assert protocol.plant.commanded()[1] == 0.003
     world.now += 1.0
-    actions = protocol.on_tick()
+    actions = past_the_deadline(protocol)
     assert Report() in actions and protocol.failsafe_active
     assert protocol.plant.commanded().tolist() == [0.0, 0.0]
     values = protocol.values()
