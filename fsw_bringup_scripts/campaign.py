@@ -154,7 +154,8 @@ def fly_tasks(client, todo: list[Task], graphs: list[GraphTask], results: Path,
     from fsw_bringup_scripts.campaign_tasks import run_task
 
     futures = {client.submit(graph_flight, g.case, g.realization, g.seed, str(results),
-                             run.run, pure=False, key=f"fsw-campaign-{g.key}-{run.run}"): g
+                             run.run, g.processes, pure=False,
+                             key=f"fsw-campaign-{g.key}-{run.run}"): g
                for g in graphs}
     futures.update({client.submit(run_task, task, str(results), run.run, pure=False,
                                   key=f"fsw-campaign-{task.key}-{run.run}"): task
@@ -230,7 +231,7 @@ def run_campaign(campaign: Campaign, out: Path, *, scheduler: str | None = None,
     run.problems += [f"graph flight {g.case.label()} realization {g.realization} is missing"
                      for g in all_graphs if not g.path(results).exists()]
     run.graph = read_graph(all_graphs, results)
-    run.mismatches = [row for row in run.graph if not row["identical"]]
+    run.mismatches = [row for row in run.graph if not row["agrees"]]
     run.complete = not run.problems
     if run.complete and statistics:
         from fsw_bringup_scripts.campaign_stats import (

@@ -16,6 +16,7 @@ realizations (seeds) in each, so that cases compare on common random numbers::
     limits = [false, true]                  # actuator limits off / on
     levels = {canard = [0.01, 0.02], n_z = [0.5]}   # exceedance levels, signal units
     graph_fraction = 0.05                   # also through the node graph (first realizations)
+    graph_processes = "one"                 # the graph's nodes in one process, or "per-node"
     [turbulence]
     sigma_ft_s = [0.0, 3.0]                 # Dryden intensities (0: none), ft/s
     length_ft = 1750.0                      # Dryden scale length L_w, ft
@@ -25,6 +26,7 @@ realizations (seeds) in each, so that cases compare on common random numbers::
     tau_s = 0.2                             # default: the fitted stick time constant
     [[faults]]                              # each entry adds a case beside the fault-free one
     kind = "stuck"                          # stuck | failed (to value_deg) | bias (value)
+                                            # | sas_restart (the graph's SAS, at time_s)
     surface = "canard"                      # or measurement = "n_z" for a bias
     time_s = 5.0
 
@@ -54,6 +56,10 @@ from fsw_sas.batch import FAULT_KINDS, STATISTIC_SIGNALS
 DESIGNS = ("rigid", "canard", "flaperon", "both", "recommended", "schedule")
 #: Hardware profiles (issue 17 adds its own; until then the paper's ideal hardware).
 HARDWARE = ("ideal",)
+#: Fault kinds flown only through the graph: the SAS process killed and restarted.
+GRAPH_FAULT_KINDS = ("sas_restart",)
+#: How a graph flight runs its nodes: all in one process, or one process per node.
+GRAPH_PROCESSES = ("one", "per-node")
 #: Most steps of one flight.
 MAX_STEPS = 10_000_000
 
@@ -72,6 +78,8 @@ class FaultSpec:
     value: float = 0.0
 
     def label(self) -> str:
+        if self.kind == "sas_restart":
+            return f"SAS restart at {self.time_s:g} s"
         value = f" {self.value:g}" if self.kind != "stuck" else ""
         return f"{self.kind} {self.name}{value} at {self.time_s:g} s"
 
@@ -131,6 +139,7 @@ class Campaign:
     levels: tuple[tuple[str, float], ...] = ()
     name: str = "campaign"
     graph_fraction: float = 0.0
+    graph_processes: str = "one"
 
     def graph_realizations(self) -> int:
         """How many realizations of each case (the first ones) are also flown through the
@@ -203,12 +212,15 @@ def _faults(spec: dict, duration: float) -> list[FaultSpec | None]:
         if not isinstance(fault, dict):
             raise SpecError(f"{where}: needs a table (kind, surface or measurement, time_s)")
         kind = fault.get("kind")
-        if kind not in FAULT_KINDS:
-            raise SpecError(f"{where}.kind: one of {', '.join(FAULT_KINDS)}, got {kind!r}")
+        if kind not in FAULT_KINDS + GRAPH_FAULT_KINDS:
+            raise SpecError(f"{where}.kind: one of {', '.join(FAULT_KINDS + GRAPH_FAULT_KINDS)}"
+                            f", got {kind!r}")
         time_s = _number(fault, "time_s", low=0.0)
         if time_s >= duration:
             raise SpecError(f"{where}.time_s: {time_s:g} s is not before the end of the flight")
-        if kind == "bias":
+        if kind == "sas_restart":
+            name, value = "sas", 0.0
+        elif kind == "bias":
             name = fault.get("measurement")
             value = _number(fault, "value")
             if not isinstance(name, str):
@@ -240,7 +252,7 @@ def campaign_from(spec: dict) -> Campaign:
     """The campaign of a parsed spec (see the module doc); SpecError if it makes none."""
     known = {"name", "duration_s", "dt", "realizations", "seed", "block", "statistics_start_s",
              "velocities", "profiles", "designs", "hardware", "limits", "levels", "turbulence",
-             "stick", "faults", "graph_fraction"}
+             "stick", "faults", "graph_fraction", "graph_processes"}
     unknown = sorted(set(spec) - known)
     if unknown:
         raise SpecError(f"{unknown[0]}: unknown field (known: {', '.join(sorted(known))})")
@@ -277,9 +289,17 @@ def campaign_from(spec: dict) -> Campaign:
     fraction = _number(spec, "graph_fraction", 0.0, low=0.0)
     if fraction > 1.0:
         raise SpecError(f"graph_fraction: needs a fraction in [0, 1], got {fraction!r}")
+    processes = spec.get("graph_processes", "one")
+    if processes not in GRAPH_PROCESSES:
+        raise SpecError(f"graph_processes: one of {', '.join(GRAPH_PROCESSES)}, got "
+                        f"{processes!r}")
+    faults = _faults(spec, duration)
+    if fraction == 0.0 and any(f is not None and f.kind in GRAPH_FAULT_KINDS for f in faults):
+        raise SpecError("faults: a sas_restart is flown through the graph only: it needs "
+                        "graph_fraction > 0")
     cases = []
     for (velocity, profile, profile_name), design, hw, lim, sigma, fault in itertools.product(
-            _velocities(spec), designs, hardware, limits, sigmas, _faults(spec, duration)):
+            _velocities(spec), designs, hardware, limits, sigmas, faults):
         if design == "schedule" and profile is not None:
             raise SpecError("designs: the schedule flies fixed velocities in a campaign (the "
                             "scheduler's pushes along a profile are fsw-envelope's)")
@@ -288,7 +308,7 @@ def campaign_from(spec: dict) -> Campaign:
     return Campaign(tuple(cases), _number(spec, "realizations", above=0.0, integer=True),
                     _number(spec, "seed", 0, low=0.0, integer=True),
                     _number(spec, "block", 100, above=0.0, integer=True), _levels(spec),
-                    str(spec.get("name", "campaign")), fraction)
+                    str(spec.get("name", "campaign")), fraction, processes)
 
 
 def load_spec(path: Path) -> Campaign:

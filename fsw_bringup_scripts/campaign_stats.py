@@ -114,7 +114,7 @@ def case_statistics(campaign: Campaign, table, graph: list[dict] = ()) -> list[C
             stats.prediction = _prediction(case, stats.rms)
         flights = [row for row in graph if row["case"] == case.key]
         stats.graph_flights = len(flights)
-        stats.graph_mismatches = sum(not row["identical"] for row in flights)
+        stats.graph_mismatches = sum(not row["agrees"] for row in flights)
         out.append(stats)
     return out
 

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from fsw_bringup_scripts.campaign_signals import deterministic_signals, noise_inputs
-from fsw_bringup_scripts.campaign_spec import Campaign, CaseSpec
+from fsw_bringup_scripts.campaign_spec import GRAPH_FAULT_KINDS, Campaign, CaseSpec
 from fsw_gust.gust_params import default_config
 from fsw_plant.actuators import DEFAULT_LIMITS
 from fsw_plant.contract.units import M_PER_FT
@@ -115,7 +115,8 @@ def signal_config(case: CaseSpec):
 
 
 def batch_case(case: CaseSpec) -> BatchCase:
-    """The ``fsw_sas.batch`` case of a campaign case (the flexible aircraft)."""
+    """The ``fsw_sas.batch`` case of a campaign case (the flexible aircraft; a fault that only
+    the graph flies, a SAS restart, is left out: the batch flies the loop without it)."""
     config = signal_config(case)
     n = case.n_steps
     gust, theta = deterministic_signals(config, n)
@@ -124,7 +125,7 @@ def batch_case(case: CaseSpec) -> BatchCase:
         profile = VelocityProfile(tuple(t for t, _ in case.profile),
                                   tuple(v for _, v in case.profile))
     faults = ()
-    if case.fault is not None:
+    if case.fault is not None and case.fault.kind not in GRAPH_FAULT_KINDS:
         f = case.fault
         faults = (Fault(f.kind, f.name, round(f.time_s / case.dt), f.value),)
     return BatchCase(case.velocity_ft_s, law_of(case.design, case.velocity_ft_s), case.dt, n,
