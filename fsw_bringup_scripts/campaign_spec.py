@@ -12,7 +12,7 @@ realizations (seeds) in each, so that cases compare on common random numbers::
     velocities = [800, 1000, 1200]          # ft/s, fixed airspeed cases
     profiles = [{name = "ramp", points = [[0, 900], [10, 1300]]}]   # (s, ft/s) breakpoints
     designs = ["canard", "both", "recommended", "schedule"]         # DESIGNS
-    hardware = ["ideal"]                    # HARDWARE (profiles of issue 17 plug in here)
+    hardware = ["ideal"]                    # HARDWARE (x29: refused, not yet supported)
     limits = [false, true]                  # actuator limits off / on
     levels = {canard = [0.01, 0.02], n_z = [0.5]}   # exceedance levels, signal units
     graph_fraction = 0.05                   # also through the node graph (first realizations)
@@ -44,6 +44,7 @@ import tomllib
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from fsw_plant.hardware.profiles import PROFILES
 from fsw_plant.model import SURFACES, VELOCITY_RANGE
 from fsw_plant.paper import STICK_VARIANCE
 from fsw_plant.parameters import load_parameters
@@ -54,7 +55,9 @@ from fsw_sas.batch import FAULT_KINDS, STATISTIC_SIGNALS
 #: flaperon and both, designed at 1000 ft/s), the recommended structural-mode design, and the
 #: gain schedule's law at the case's velocity.
 DESIGNS = ("rigid", "canard", "flaperon", "both", "recommended", "schedule")
-#: Hardware profiles (issue 17 adds its own; until then the paper's ideal hardware).
+#: Hardware profiles the campaign flies: the paper's ideal hardware. The other profiles of
+#: ``fsw_plant.hardware.profiles`` (servos, sensor noise, the flight computer's frame law) are
+#: refused by name: the batched simulator does not fly them yet.
 HARDWARE = ("ideal",)
 #: Fault kinds flown only through the graph: the SAS process killed and restarted.
 GRAPH_FAULT_KINDS = ("sas_restart",)
@@ -270,6 +273,10 @@ def campaign_from(spec: dict) -> Campaign:
             raise SpecError(f"designs[{i}]: one of {', '.join(DESIGNS)}, got {design!r}")
     hardware = _list(spec, "hardware", ["ideal"])
     for i, name in enumerate(hardware):
+        if name in PROFILES and name not in HARDWARE:
+            raise SpecError(f"hardware[{i}]: the {name} profile is not yet supported by the "
+                            "batched simulator (its servos, sensor noise and frame law); "
+                            f"campaigns fly {', '.join(HARDWARE)}")
         if name not in HARDWARE:
             raise SpecError(f"hardware[{i}]: one of {', '.join(HARDWARE)}, got {name!r}")
     limits = _list(spec, "limits", [False])

@@ -71,7 +71,8 @@ def test_a_spec_makes_every_combination_with_the_same_seeds_in_each(tmp_path):
     ({"designs": ["paper"]}, "designs[0]"),
     ({"velocities": [50]}, "velocities[0]"),
     ({"realizations": 0}, "realizations"),
-    ({"hardware": ["x29"]}, "hardware[0]"),
+    ({"hardware": ["x29"]}, "hardware[0]: the x29 profile is not yet supported"),
+    ({"hardware": ["x30"]}, "hardware[0]: one of ideal"),
     ({"colour": 1}, "colour"),
     ({"faults": [{"kind": "stuck", "surface": "rudder", "time_s": 1.0}]}, "faults[0].surface"),
     ({"faults": [{"kind": "stuck", "surface": "canard", "time_s": 9.0}]}, "faults[0].time_s"),
@@ -89,11 +90,14 @@ def test_a_bad_spec_names_its_field(change, names):
     (["SPEC", "--workers", "0"], "--workers"),
     (["SPEC", "--scheduler", "localhost:8786"], "not an address"),
     (["BAD"], "designs[0]"),
+    (["X29"], "hardware[0]: the x29 profile is not yet supported by the batched simulator"),
 ])
 def test_a_bad_command_line_is_one_line_and_exit_code_2(tmp_path, capsys, argv, reason):
     spec = write(tmp_path, SPEC)
     bad = write(tmp_path, 'duration_s = 1.0\nrealizations = 2\ndesigns = ["x"]\n', "bad.toml")
-    argv = [{"SPEC": str(spec), "BAD": str(bad)}.get(a, a) for a in argv]
+    x29 = write(tmp_path, SPEC.replace("[turbulence]", 'hardware = "x29"\n[turbulence]'),
+                "x29.toml")
+    argv = [{"SPEC": str(spec), "BAD": str(bad), "X29": str(x29)}.get(a, a) for a in argv]
     with pytest.raises(SystemExit) as exit_info:
         main([*argv, "--output", str(tmp_path / "out")])
     err = capsys.readouterr().err
