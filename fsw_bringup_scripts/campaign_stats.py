@@ -276,7 +276,12 @@ def write_figures(statistics: list[CaseStatistics], out: Path,
             ax.set_ylabel(f"P(peak |{signal}| > level)")
             ax.set_yscale("log")
             ax.grid(alpha=0.3, which="both")
-        handles, labels = axes[0][0].get_legend_handles_labels()
+        legend = {}     # every case's curve, also one the first signal lacks (never moved)
+        for ax in axes[0]:
+            legend.update({label: handle for handle, label in
+                           zip(*ax.get_legend_handles_labels(), strict=True)
+                           if label not in legend})
+        handles, labels = list(legend.values()), list(legend)
         if labels:
             fig.legend(handles, labels, loc="lower center", ncol=min(2, len(labels)),
                        frameon=False, fontsize=7)
