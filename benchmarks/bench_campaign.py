@@ -6,13 +6,16 @@ The campaign: the integrated canard design at N velocities (800-1200 ft/s), Dryd
 and the stick, limits off and on, ``--realizations`` per case in blocks of 256, ``--duration``
 s at 1 kHz. For each worker count a LocalCluster of single-threaded worker processes is
 started and warmed (one small task per worker: imports and laws), then the campaign is flown
-into a fresh directory and timed (submission to the last stored file). Measure on a quiet
-machine: the figures are for the record only there.
+into a fresh directory and timed (submission to the last stored file). The load average is
+printed before and after: measure on a quiet machine, the figures are for the record only
+there. The defaults (8 cases x 1024 realizations x 10 s: 81.9 M flight-steps per worker
+count) take about a minute here.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -40,6 +43,7 @@ def main() -> None:
     warm = campaign_from({**spec, "duration_s": 0.1, "statistics_start_s": 0.0,
                           "realizations": 2, "block": 1})
     times = {}
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     for workers in (1, 2):
         with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                           dashboard_address=":0") as cluster, tempfile.TemporaryDirectory() as d:
@@ -52,7 +56,8 @@ def main() -> None:
             print(f"{workers} worker(s): {len(run.flown)} tasks, {run.flight_steps:,} "
                   f"flight-steps in {times[workers]:.1f} s "
                   f"({run.flight_steps / times[workers] / 1e6:.2f} M flight-steps/s)")
-    print(f"speed-up from one to two workers: {times[1] / times[2]:.2f}")
+    print(f"speed-up from one to two workers: {times[1] / times[2]:.2f} (load average "
+          f"{os.getloadavg()[0]:.1f})")
 
 
 if __name__ == "__main__":
