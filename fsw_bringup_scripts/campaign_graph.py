@@ -16,9 +16,10 @@ instead: the flight reaches its end, and the offline loop replayed on the graph'
 graph's where it does not) reproduces the graph's states bit for bit, so that the answers the
 restart changed (``changed_answers``, the steps lost) are all that differed; the surfaces' RMS
 of the graph flight and of the undisturbed offline flight are stored beside each other.
-A Dask worker flies its graphs on domain ``GRAPH_DOMAINS[0] + its index`` (its name in a
-LocalCluster), so that the graphs of two workers never meet; LOCALHOST discovery keeps them
-off the network.
+A worker process flies its graphs on a domain of ``GRAPH_DOMAINS`` that it claims for its
+life (an exclusive lock on ``<tmp>/fsw-campaign-domain-<d>.lock``, the first free one), so that
+the graphs of two workers, of this campaign or another on the same machine, never meet;
+LOCALHOST discovery keeps them off the network.
 
 The graph flies the cases a graph can fly from its parameters: fixed gains or the schedule's
 law at a fixed velocity or along a profile, Dryden and stick; limits and faults are flown
@@ -28,7 +29,9 @@ for bit, or for a restart the replay's; a row that does not agree is a mismatch.
 
 from __future__ import annotations
 
+import fcntl
 import os
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -105,17 +108,37 @@ def restart_step(case: CaseSpec) -> int | None:
     return round(case.fault.time_s / case.dt)
 
 
+#: The domain this process claimed and its lock file (held open for the life of the process).
+_claimed: list = []
+
+
+def _domain() -> int:
+    """This process's graph domain (see the module doc); RuntimeError when all are taken."""
+    if not _claimed:
+        low, high = GRAPH_DOMAINS
+        for domain in range(low, high + 1):
+            lock = (Path(tempfile.gettempdir()) / f"fsw-campaign-domain-{domain}.lock").open("a")
+            try:
+                fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                lock.close()
+                continue
+            _claimed.extend((domain, lock))
+            break
+        else:
+            raise RuntimeError(f"every graph domain {low}-{high} is taken by another worker "
+                               "on this machine")
+    return _claimed[0]
+
+
 def _worker() -> tuple[int, str]:
-    """This worker's graph domain and address (the first domain outside a Dask worker)."""
-    low, high = GRAPH_DOMAINS
+    """This worker's graph domain and Dask address ('' outside a Dask worker)."""
     try:
         from distributed import get_worker
-        worker = get_worker()
+        address = get_worker().address
     except (ImportError, ValueError):
-        return low, ""
-    name = worker.name
-    index = name if isinstance(name, int) else sum(map(ord, str(name)))
-    return low + index % (high - low + 1), worker.address
+        address = ""
+    return _domain(), address
 
 
 def graph_config(case: CaseSpec, seed: int):

@@ -81,6 +81,7 @@ def test_a_campaign_flies_on_workers_on_other_hosts(tmp_path, network):
             str(out), "--scheduler", address, "--no-progress"]), capture_output=True, text=True,
             timeout=600)
         assert done.returncode == 0, done.stderr[-2000:]
+        print("\n" + next(line for line in done.stdout.splitlines() if ": run " in line))
     finally:
         for p in processes:
             if p.poll() is None:
