@@ -76,6 +76,7 @@ class CaseStatistics:
     peaks: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
     graph_flights: int = 0
     graph_mismatches: int = 0
+    graph_changed_answers: int = 0
 
 
 def _column(table, name: str) -> np.ndarray:
@@ -115,6 +116,7 @@ def case_statistics(campaign: Campaign, table, graph: list[dict] = ()) -> list[C
         flights = [row for row in graph if row["case"] == case.key]
         stats.graph_flights = len(flights)
         stats.graph_mismatches = sum(not row["agrees"] for row in flights)
+        stats.graph_changed_answers = sum(row["changed_answers"] for row in flights)
         out.append(stats)
     return out
 
@@ -147,7 +149,9 @@ def summary_rows(statistics: list[CaseStatistics]) -> list[dict[str, object]]:
             "realizations": s.realizations, "complete": s.realizations == s.expected,
             "p_departure": s.departure[0], "p_departure_low": s.departure[1],
             "p_departure_high": s.departure[2], "p_limit_hit": s.limit_hit[0],
-            "limited_fraction": s.limited_fraction}
+            "limited_fraction": s.limited_fraction, "graph_flights": s.graph_flights,
+            "graph_mismatches": s.graph_mismatches,
+            "graph_changed_answers": s.graph_changed_answers}
         for signal, (value, low, high) in s.rms.items():
             row.update({f"rms_{signal}": value, f"rms_{signal}_low": low,
                         f"rms_{signal}_high": high})
@@ -197,14 +201,15 @@ def markdown(statistics: list[CaseStatistics]) -> str:
     """The summary as Markdown tables: the cases, then the Monte Carlo against the covariance
     prediction for the linear ones."""
     lines = ["| case | flights | P(departure) [95 %] | P(limit hit) | canard RMS rad [95 %] | "
-             "canard rate RMS rad/s | n_z RMS g | Z_T RMS | q RMS rad/s | graph: mismatches |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "canard rate RMS rad/s | n_z RMS g | Z_T RMS | q RMS rad/s | graph: mismatches | "
+             "graph: answers changed |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for s in statistics:
         rms = [_interval(s.rms.get(signal, (math.nan,) * 3))
                for signal in ("canard", "canard_rate", "n_z", "Z_T", "q")]
         lines.append(f"| {s.case.label()} | {s.realizations}/{s.expected} | "
                      f"{_interval(s.departure)} | {_fmt(s.limit_hit[0])} | "
-                     + " | ".join(rms) + f" | {s.graph_mismatches} of {s.graph_flights} |")
+                     + " | ".join(rms) + f" | {s.graph_mismatches} of {s.graph_flights} | "
+                     f"{s.graph_changed_answers} |")
     linear = [s for s in statistics if s.prediction]
     if linear:
         lines += ["", "Monte Carlo against the covariance prediction (linear cases):", "",

@@ -40,6 +40,11 @@ def test_per_node_graphs_are_bit_identical_and_a_restart_changes_only_its_answer
     assert restarted["graph_states"] == 301 and restarted["replay_identical"]
     assert restarted["first_changed"] >= 100 and restarted["changed_answers"] >= 1
     assert not restarted["identical"] and restarted["stall_s"] > 0.0
+    stats = {s.case.fault is None: s for s in run.statistics}
+    assert stats[True].graph_changed_answers == 0 and stats[True].graph_mismatches == 0
+    assert stats[False].graph_changed_answers == restarted["changed_answers"]
+    assert f"| 0 of 1 | {restarted['changed_answers']} |" in (
+        tmp_path / "out" / "summary.md").read_text()
     print(f"\nSAS restart: killed at step {restarted['killed_at_step']}, "
           f"{restarted['changed_answers']} answers changed (first at step "
           f"{restarted['first_changed']}), the loop stood {restarted['stall_s']:.2f} s; "
