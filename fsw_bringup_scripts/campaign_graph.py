@@ -16,15 +16,17 @@ instead: the flight reaches its end, and the offline loop replayed on the graph'
 graph's where it does not) reproduces the graph's states bit for bit, so that the answers the
 restart changed (``changed_answers``, the steps lost) are all that differed; the surfaces' RMS
 of the graph flight and of the undisturbed offline flight are stored beside each other.
+
 A worker process flies its graphs on a domain of ``GRAPH_DOMAINS`` that it claims for its
 life (an exclusive lock on ``<tmp>/fsw-campaign-domain-<d>.lock``, the first free one), so that
 the graphs of two workers, of this campaign or another on the same machine, never meet;
 LOCALHOST discovery keeps them off the network.
 
 The graph flies the cases a graph can fly from its parameters: fixed gains or the schedule's
-law at a fixed velocity or along a profile, Dryden and stick; limits and faults are flown
-offline only (``graph_case_problem`` says why a case is not). ``agrees`` is the verdict: bit
-for bit, or for a restart the replay's; a row that does not agree is a mismatch.
+law at a fixed velocity or along a profile, Dryden and stick; limits and surface or sensor
+faults are flown offline only (``graph_case_problem`` says why a case is not). ``agrees``
+is the verdict: bit for bit, or for a restart the replay's; a row that does not agree is a
+mismatch.
 """
 
 from __future__ import annotations

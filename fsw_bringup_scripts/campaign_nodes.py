@@ -32,6 +32,7 @@ import numpy as np
 import rclpy
 
 from fsw_bringup_scripts.graph import GraphConfig, Probe, Recording
+from fsw_bringup_scripts.run import DRAIN_S
 from fsw_gust import gust_params
 from fsw_plant import plant_params
 from fsw_plant.contract.runtime import make_executor
@@ -106,10 +107,9 @@ def fly_per_node(config: GraphConfig, domain: int, wall_timeout: float,
     children: dict[str, subprocess.Popen] = {}
     probe = executor = None
     with tempfile.TemporaryDirectory(prefix="fsw-campaign-nodes-") as directory:
+        values = node_parameters(config)
         files = {kind: parameter_file(Path(directory), name, values[kind])
-                 for values in [node_parameters(config)]
                  for kind, _, name in NODE_MODULES}
-
         logs: dict[str, Path] = {}
 
         def start(kind: str) -> subprocess.Popen:
@@ -127,9 +127,8 @@ def fly_per_node(config: GraphConfig, domain: int, wall_timeout: float,
             executor.add_node(probe)
             for kind, _, _ in NODE_MODULES:
                 start(kind)
-            last = round(config.duration / config.dt)
-            end_ns = last * round(config.dt * 1e9)
             step_ns = round(config.dt * 1e9)
+            end_ns = round(config.duration / config.dt) * step_ns
             killed_at, stall, newest, advanced = -1, 0.0, -1, time.monotonic()
             deadline = time.monotonic() + wall_timeout
             while end_ns not in probe.states:
@@ -153,7 +152,7 @@ def fly_per_node(config: GraphConfig, domain: int, wall_timeout: float,
                         tail = " ".join(logs[kind].read_text().split()[-40:])
                         raise RuntimeError(f"the {kind} node exited with {proc.returncode}: "
                                            f"{tail}")
-            settle = time.monotonic() + 0.2     # the last surfaces reach the probe
+            settle = time.monotonic() + DRAIN_S     # the last surfaces reach the probe
             while time.monotonic() < settle:
                 executor.spin_once(timeout_sec=SPIN_S)
             return NodeFlight(probe.recording(), killed_at, stall)
