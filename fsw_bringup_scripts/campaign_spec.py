@@ -12,10 +12,11 @@ realizations (seeds) in each, so that cases compare on common random numbers::
     velocities = [800, 1000, 1200]          # ft/s, fixed airspeed cases
     profiles = [{name = "ramp", points = [[0, 900], [10, 1300]]}]   # (s, ft/s) breakpoints
     designs = ["canard", "both", "recommended", "schedule"]         # DESIGNS
-    hardware = ["ideal"]                    # HARDWARE (profiles of issue 17 plug in here)
+    hardware = ["ideal"]                    # HARDWARE (x29: refused, not yet supported)
     limits = [false, true]                  # actuator limits off / on
     levels = {canard = [0.01, 0.02], n_z = [0.5]}   # exceedance levels, signal units
     graph_fraction = 0.05                   # also through the node graph (first realizations)
+    graph_processes = "one"                 # the graph's nodes in one process, or "per-node"
     [turbulence]
     sigma_ft_s = [0.0, 3.0]                 # Dryden intensities (0: none), ft/s
     length_ft = 1750.0                      # Dryden scale length L_w, ft
@@ -25,6 +26,7 @@ realizations (seeds) in each, so that cases compare on common random numbers::
     tau_s = 0.2                             # default: the fitted stick time constant
     [[faults]]                              # each entry adds a case beside the fault-free one
     kind = "stuck"                          # stuck | failed (to value_deg) | bias (value)
+                                            # | sas_restart (the graph's SAS, at time_s)
     surface = "canard"                      # or measurement = "n_z" for a bias
     time_s = 5.0
 
@@ -42,6 +44,7 @@ import tomllib
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from fsw_plant.hardware.profiles import PROFILES
 from fsw_plant.model import SURFACES, VELOCITY_RANGE
 from fsw_plant.paper import STICK_VARIANCE
 from fsw_plant.parameters import load_parameters
@@ -52,8 +55,14 @@ from fsw_sas.batch import FAULT_KINDS, STATISTIC_SIGNALS
 #: flaperon and both, designed at 1000 ft/s), the recommended structural-mode design, and the
 #: gain schedule's law at the case's velocity.
 DESIGNS = ("rigid", "canard", "flaperon", "both", "recommended", "schedule")
-#: Hardware profiles (issue 17 adds its own; until then the paper's ideal hardware).
+#: Hardware profiles the campaign flies: the paper's ideal hardware. The other profiles of
+#: ``fsw_plant.hardware.profiles`` (servos, sensor noise, the flight computer's frame law) are
+#: refused by name: the batched simulator does not fly them yet.
 HARDWARE = ("ideal",)
+#: Fault kinds flown only through the graph: the SAS process killed and restarted.
+GRAPH_FAULT_KINDS = ("sas_restart",)
+#: How a graph flight runs its nodes: all in one process, or one process per node.
+GRAPH_PROCESSES = ("one", "per-node")
 #: Most steps of one flight.
 MAX_STEPS = 10_000_000
 
@@ -72,6 +81,8 @@ class FaultSpec:
     value: float = 0.0
 
     def label(self) -> str:
+        if self.kind == "sas_restart":
+            return f"SAS restart at {self.time_s:g} s"
         value = f" {self.value:g}" if self.kind != "stuck" else ""
         return f"{self.kind} {self.name}{value} at {self.time_s:g} s"
 
@@ -131,6 +142,7 @@ class Campaign:
     levels: tuple[tuple[str, float], ...] = ()
     name: str = "campaign"
     graph_fraction: float = 0.0
+    graph_processes: str = "one"
 
     def graph_realizations(self) -> int:
         """How many realizations of each case (the first ones) are also flown through the
@@ -203,12 +215,15 @@ def _faults(spec: dict, duration: float) -> list[FaultSpec | None]:
         if not isinstance(fault, dict):
             raise SpecError(f"{where}: needs a table (kind, surface or measurement, time_s)")
         kind = fault.get("kind")
-        if kind not in FAULT_KINDS:
-            raise SpecError(f"{where}.kind: one of {', '.join(FAULT_KINDS)}, got {kind!r}")
+        if kind not in FAULT_KINDS + GRAPH_FAULT_KINDS:
+            raise SpecError(f"{where}.kind: one of {', '.join(FAULT_KINDS + GRAPH_FAULT_KINDS)}"
+                            f", got {kind!r}")
         time_s = _number(fault, "time_s", low=0.0)
         if time_s >= duration:
             raise SpecError(f"{where}.time_s: {time_s:g} s is not before the end of the flight")
-        if kind == "bias":
+        if kind == "sas_restart":
+            name, value = "sas", 0.0
+        elif kind == "bias":
             name = fault.get("measurement")
             value = _number(fault, "value")
             if not isinstance(name, str):
@@ -240,7 +255,7 @@ def campaign_from(spec: dict) -> Campaign:
     """The campaign of a parsed spec (see the module doc); SpecError if it makes none."""
     known = {"name", "duration_s", "dt", "realizations", "seed", "block", "statistics_start_s",
              "velocities", "profiles", "designs", "hardware", "limits", "levels", "turbulence",
-             "stick", "faults", "graph_fraction"}
+             "stick", "faults", "graph_fraction", "graph_processes"}
     unknown = sorted(set(spec) - known)
     if unknown:
         raise SpecError(f"{unknown[0]}: unknown field (known: {', '.join(sorted(known))})")
@@ -258,6 +273,10 @@ def campaign_from(spec: dict) -> Campaign:
             raise SpecError(f"designs[{i}]: one of {', '.join(DESIGNS)}, got {design!r}")
     hardware = _list(spec, "hardware", ["ideal"])
     for i, name in enumerate(hardware):
+        if name in PROFILES and name not in HARDWARE:
+            raise SpecError(f"hardware[{i}]: the {name} profile is not yet supported by the "
+                            "batched simulator (its servos, sensor noise and frame law); "
+                            f"campaigns fly {', '.join(HARDWARE)}")
         if name not in HARDWARE:
             raise SpecError(f"hardware[{i}]: one of {', '.join(HARDWARE)}, got {name!r}")
     limits = _list(spec, "limits", [False])
@@ -277,9 +296,17 @@ def campaign_from(spec: dict) -> Campaign:
     fraction = _number(spec, "graph_fraction", 0.0, low=0.0)
     if fraction > 1.0:
         raise SpecError(f"graph_fraction: needs a fraction in [0, 1], got {fraction!r}")
+    processes = spec.get("graph_processes", "one")
+    if processes not in GRAPH_PROCESSES:
+        raise SpecError(f"graph_processes: one of {', '.join(GRAPH_PROCESSES)}, got "
+                        f"{processes!r}")
+    faults = _faults(spec, duration)
+    if fraction == 0.0 and any(f is not None and f.kind in GRAPH_FAULT_KINDS for f in faults):
+        raise SpecError("faults: a sas_restart is flown through the graph only: it needs "
+                        "graph_fraction > 0")
     cases = []
     for (velocity, profile, profile_name), design, hw, lim, sigma, fault in itertools.product(
-            _velocities(spec), designs, hardware, limits, sigmas, _faults(spec, duration)):
+            _velocities(spec), designs, hardware, limits, sigmas, faults):
         if design == "schedule" and profile is not None:
             raise SpecError("designs: the schedule flies fixed velocities in a campaign (the "
                             "scheduler's pushes along a profile are fsw-envelope's)")
@@ -288,7 +315,7 @@ def campaign_from(spec: dict) -> Campaign:
     return Campaign(tuple(cases), _number(spec, "realizations", above=0.0, integer=True),
                     _number(spec, "seed", 0, low=0.0, integer=True),
                     _number(spec, "block", 100, above=0.0, integer=True), _levels(spec),
-                    str(spec.get("name", "campaign")), fraction)
+                    str(spec.get("name", "campaign")), fraction, processes)
 
 
 def load_spec(path: Path) -> Campaign:
