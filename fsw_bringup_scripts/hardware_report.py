@@ -200,6 +200,12 @@ def _fmt(x: float, digits: int = 3) -> str:
     return f"{x:.{digits}g}"
 
 
+def bending_cell(damping: float) -> str:
+    """A bending damping ratio to four decimals: the paper's designs move the airframe's
+    root by a few 1e-4, which three figures hide."""
+    return f"{damping:.4f}"
+
+
 def _margin_cells(m: Margins) -> list[str]:
     """stable, multiloop disk, per loop disk, PM, GM up/down, MIL-F-9490D classical/disk."""
     loops = ", ".join(_fmt(float(a)) for a in m.disk_margin[0])
@@ -228,7 +234,7 @@ def _figure_row(label: str, f: Figures) -> list[str]:
                                                 stick.rate_limited_share)
     bound = f"{_fmt(f.upper.velocity, 4)} ({f.upper.mode or '-'}) / {_fmt(f.lower.velocity, 4)}"
     tracking = "-" if stick is None else _fmt(stick.tracking_rms)
-    return [label, *_margin_cells(f.margins), bound, _fmt(f.bending_damping),
+    return [label, *_margin_cells(f.margins), bound, bending_cell(f.bending_damping),
             _fmt(f.gust_q_peak), rms, rate, share, tracking]
 
 

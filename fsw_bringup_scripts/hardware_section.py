@@ -1,7 +1,7 @@
 """fsw-paper's hardware section: the paper's designs on the X-29A-like profile beside the design
 made on it (docs/hardware.md). A quick part of ``fsw_bringup_scripts.hardware_report``, which
-adds the weight search, the velocity band, the first instabilities, the offline ramp and the
-delay table (several minutes):
+adds the weight search, the velocity band, the offline ramp and the delay table (several
+minutes):
 
 1. the x29 profile's numbers (their sources: docs/hardware.md);
 2. the build-up at the design velocity of Table 5's three designs (gains fixed there): the
@@ -11,8 +11,9 @@ delay table (several minutes):
    margin collapse was the algebraic loop and which is physical;
 3. at the design velocity, gains fixed: the paper's designs on ``ideal`` at 1 ms and on x29
    with the compensation, and the design made on x29 with the recommended weights
-   (fsw_sas.hardware_study.RECOMMENDED_X29): margins, bending damping, the sharp gust's q
-   peak, the stick-noise activity and its share of plant steps beyond a rate limit;
+   (fsw_sas.hardware_study.RECOMMENDED_X29): margins, the first instabilities up and down,
+   the bending damping (each in the loop that flies), the sharp gust's q peak, the
+   stick-noise activity and its share of plant steps beyond a rate limit;
 4. margins against velocity every SWEEP_STEP_FT_S ft/s: the recommended weights scheduled
    and fixed on x29, the paper's combined design fixed, compensated on x29 and at 1 ms on
    ``ideal``.
@@ -58,6 +59,7 @@ from fsw_sas.hardware_study import (
     DT,
     RECOMMENDED_X29,
     Figures,
+    airframe_bending,
     buildup,
     figures,
     ideal_figures,
@@ -93,17 +95,19 @@ def recommended_label() -> str:
             f"weight {rate:g})")
 
 
-def _designs() -> dict[str, Figures]:
+def designs(families: tuple[str, ...] = FAMILIES) -> dict[str, Figures]:
+    """Section 3's figures by label: each of ``families``' paper design on ``ideal`` at 1 ms
+    and compensated on x29, then the design made on x29 with the recommended weights; the
+    first instabilities searched in each design's own loop (x29: the frame loop)."""
     out = {}
-    for name in FAMILIES:
+    for name in families:
         case = CASES[name]
         law = fixed_law(case, DESIGN_VELOCITY)
         out[f"{case.label} on ideal, 1 ms"] = ideal_figures(case.label, case, law)
         out[f"{case.label} on x29, compensated"] = figures(
-            f"{case.label}, compensated", X29, FrameLaw.compensated(law, X29, DT),
-            boundaries=False)
+            f"{case.label}, compensated", X29, FrameLaw.compensated(law, X29, DT))
     law = design_on_hardware(X29, DESIGN_VELOCITY, DT, **recommended_weights()).law
-    out[recommended_label()] = figures(recommended_label(), X29, law, boundaries=False)
+    out[recommended_label()] = figures(recommended_label(), X29, law)
     return out
 
 
@@ -128,14 +132,14 @@ def compute(progress: Callable[[str], object] = print) -> HardwareSection:
     t0 = time.perf_counter()
     buildup_steps = {name: buildup(CASES[name], X29) for name in FAMILIES}
     progress(f"  hardware: build-up ({time.perf_counter() - t0:.1f} s)")
-    designs = _designs()
+    designs_now = designs()
     progress(f"  hardware: designs at {DESIGN_VELOCITY:g} ft/s "
              f"({time.perf_counter() - t0:.1f} s)")
     low, high = SWEEP_RANGE_FT_S
     velocities = np.arange(low, high + SWEEP_STEP_FT_S / 2, SWEEP_STEP_FT_S)
     sweep = _sweep(velocities)
     progress(f"  hardware: margins against velocity ({time.perf_counter() - t0:.1f} s)")
-    return HardwareSection([profile_rows(p) for p in (IDEAL, X29)], buildup_steps, designs,
+    return HardwareSection([profile_rows(p) for p in (IDEAL, X29)], buildup_steps, designs_now,
                            velocities, sweep, time.perf_counter() - t0)
 
 
@@ -157,7 +161,7 @@ def markdown(section: HardwareSection) -> str:
              "(`fsw-run --hardware x29`), bit for bit the offline loop "
              "(`fsw_sas.hardware_offline.fly_hardware`). Margins are at the servo inputs, in "
              "the loop that flies; `python -m fsw_bringup_scripts.hardware_report` adds the "
-             "weight search, the band, the first instabilities and the offline ramp.", ""]
+             "weight search, the band and the offline ramp.", ""]
     lines += [f"### Build-up at {DESIGN_VELOCITY:g} ft/s (gains fixed there)", "",
               "The one-sample algebraic loop through the n_z feedthrough is what takes the "
               "paper's designs under 6 dB at 1 ms; a servo makes the surface a state and, "
@@ -170,10 +174,16 @@ def markdown(section: HardwareSection) -> str:
         lines += _table(["loop", *MARGIN_HEAD], [[s, *_margin_cells(m)] for s, m in steps])
     lines += [f"### The designs at {DESIGN_VELOCITY:g} ft/s", ""]
     lines += _table(FIGURE_HEAD, [_figure_row(label, f) for label, f in section.designs.items()])
-    lines += ["First instabilities are left to the hardware report (`none` here: not searched). "
-              "Under the paper's stick noise the paper's design point flown compensated on x29 "
-              "departs within 1.5 s in the graph (its servos saturate and a 0.1 disk margin "
-              "does not survive it); the design made on x29 keeps its servos below their rate "
+    damping, frequency = airframe_bending()
+    lines += ["Each row's first instabilities (gains fixed) and bending damping are its own "
+              "loop's: on x29 the frame loop's roots z, the damping -Re(ln z) / |ln z|. The "
+              f"airframe's own bending root at {DESIGN_VELOCITY:g} ft/s, no control, has "
+              f"damping {damping:.4f} at {frequency:.1f} rad/s: the paper's designs (rho 25) "
+              "hardly move it on either profile; the design made on x29, whose cost weights "
+              "Z_T_dot, adds a little. Under the paper's stick noise the paper's design point "
+              "flown compensated on x29 departs within 1.5 s in the graph (its servos saturate "
+              "and a 0.1 disk margin does not survive it); the design made on x29 keeps its "
+              "servos below their rate "
               "limits.", ""]
     lines += [f"### Margins against velocity (every {SWEEP_STEP_FT_S:g} ft/s)", ""]
     rows = []

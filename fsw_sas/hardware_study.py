@@ -121,14 +121,23 @@ class Figures:
 
 def _bending_root(lam: np.ndarray, vectors: np.ndarray, states: tuple[str, ...],
                   dt: float | None) -> tuple[float, float]:
-    """(damping, frequency) of the oscillatory root whose eigenvector (aircraft rows) is the
-    most bending; roots z of a sampled loop (``dt`` s) or s of a continuous one."""
+    """(damping, frequency) of the oscillatory root whose eigenvector (aircraft rows, the
+    first ``len(states)``) is the most bending; roots z of a sampled loop (``dt`` s; s =
+    ln z / dt, so the damping is -Re(ln z) / |ln z|) or s of a continuous one."""
     with np.errstate(divide="ignore", invalid="ignore"):
         s = np.log(lam.astype(complex)) / dt if dt is not None else lam.astype(complex)
         shares = np.nan_to_num(group_shares(vectors[:len(states)], states)["bending"])
     oscillatory = np.isfinite(s) & (np.abs(s.imag) > 1.0)
     i = int(np.argmax(np.where(oscillatory, shares, -1.0)))
     return float(-s[i].real / abs(s[i])), float(abs(s[i].imag))
+
+
+def airframe_bending(velocity: float = DESIGN_VELOCITY) -> tuple[float, float]:
+    """(damping, frequency rad/s) of the flexible airframe's own bending root at ``velocity``
+    ft/s, no control: what a law that leaves the bending alone keeps."""
+    model = linearize(velocity)
+    lam, vectors = np.linalg.eig(model.A)
+    return _bending_root(lam, vectors, tuple(model.state_labels), None)
 
 
 def _gust_peak(hardware: HardwareProfile, law: FrameLaw, velocity: float) -> float:

@@ -8,19 +8,27 @@ import pytest
 from threadpoolctl import threadpool_limits
 
 from fsw_bringup_scripts.beyond_paper import ENVELOPE, envelope_disturbances
+from fsw_bringup_scripts.hardware_report import FIGURE_HEAD, _figure_row
+from fsw_bringup_scripts.hardware_section import designs, recommended_label
 from fsw_plant.hardware.plant import HardwarePlant
 from fsw_plant.hardware.profiles import X29
 from fsw_plant.paper import DESIGN_VELOCITY
 from fsw_sas.cases import CASES
 from fsw_sas.frame_law import FrameLaw
 from fsw_sas.hardware_design import design_on_hardware, schedule_on_hardware
-from fsw_sas.hardware_margins import frame_loop_arrays, frame_margins
+from fsw_sas.hardware_margins import (
+    frame_closed_loop,
+    frame_loop_arrays,
+    frame_margins,
+    frame_spectral_radius,
+)
 from fsw_sas.hardware_offline import fly_hardware
 from fsw_sas.hardware_study import (
     DT,
     FAST_SERVO,
     RATE_LIMITED_SHARE,
     RECOMMENDED_X29,
+    airframe_bending,
     buildup,
     figures,
     recommend,
@@ -110,3 +118,45 @@ def test_the_envelope_ramp_scheduled_on_x29_stays_within_bounds():
     assert not scheduled.departed and velocity == ENVELOPE.end_ft_s
     assert scheduled.rate_limited_fraction < RATE_LIMITED_SHARE
     assert runs["fixed"][0].departed
+
+
+@pytest.fixture(scope="module")
+def design_rows():
+    """fsw-paper's "designs at 1000 ft/s" table for the combined design and the design made
+    on x29: label -> (Figures, the law flown on x29 or None, the row's cells by heading)."""
+    out = {}
+    paper = FrameLaw.compensated(fixed_law(CASES["both"], DESIGN_VELOCITY), X29, DT)
+    made = design_on_hardware(X29, DESIGN_VELOCITY, DT, **recommended_weights()).law
+    laws = {f"{CASES['both'].label} on x29, compensated": paper, recommended_label(): made}
+    for label, fig in designs(("both",)).items():
+        cells = dict(zip(FIGURE_HEAD, _figure_row(label, fig), strict=True))
+        out[label] = (fig, laws.get(label), cells)
+    return out
+
+
+def _frame_bending_damping(law: FrameLaw) -> float:
+    """-Re(ln z) / |ln z| of the frame loop's root nearest the airframe's bending frequency."""
+    arrays = frame_loop_arrays(X29, [DESIGN_VELOCITY], law, DT)
+    z = np.linalg.eigvals(frame_closed_loop(arrays)[0])
+    log = np.log(z[z.imag > 0])
+    i = np.argmin(np.abs(log.imag / arrays.frame - airframe_bending()[1]))
+    return float(-log[i].real / abs(log[i]))
+
+
+def test_the_designs_table_shows_the_flown_loops_bending_root_and_boundaries(design_rows):
+    """On x29 the bending damping is the frame loop's (z converted to s), never the paper's
+    model's, and every x29 row carries the boundaries searched in its frame loop."""
+    ideal = design_rows[f"{CASES['both'].label} on ideal, 1 ms"][2]
+    for label, (fig, law, cells) in design_rows.items():
+        if law is None:
+            continue
+        zeta = _frame_bending_damping(law)
+        assert fig.bending_damping == pytest.approx(zeta, rel=1e-9), label
+        assert cells["bending damping"] == f"{zeta:.4f}"
+        assert cells["bending damping"] != ideal["bending damping"], label
+        assert "none" not in cells["first instability up (mode) / down, ft/s"], label
+        for boundary in (fig.upper, fig.lower):
+            v = boundary.velocity
+            inside, outside = (v + (DESIGN_VELOCITY - v) * 0.01, v - (DESIGN_VELOCITY - v) * 0.01)
+            radius = frame_spectral_radius(frame_loop_arrays(X29, [inside, outside], law, DT))
+            assert radius[0] < 1.0 < radius[1], (label, boundary.direction, v, radius)
