@@ -43,14 +43,17 @@ from fsw_sas.hardware_offline import fly_hardware
 from fsw_sas.hardware_study import (
     DT,
     Candidate,
+    DelayBound,
     Figures,
     buildup,
+    delay_bound,
     figures,
     ideal_figures,
     recommend,
     search,
 )
-from fsw_sas.margins import Margins
+from fsw_sas.margin_algorithms import disk_gain_phase
+from fsw_sas.margins import REQUIRED_DISK_MARGIN, Margins
 from fsw_sas.saturated import fixed_law
 from fsw_sas.structural import RECOMMENDED, recommended_law
 
@@ -130,7 +133,8 @@ def _band() -> list[dict]:
                                                   for c in candidates),
                          "recommended": None if chosen is None else chosen.figures.label,
                          "paper_multiloop_disk_margin": float(
-                             paper.margins.multiloop_disk_margin[0])})
+                             paper.margins.multiloop_disk_margin[0]),
+                         "delay_bound_disk_margin": delay_bound(X29, v).disk_margin()})
     return rows
 
 
@@ -200,6 +204,31 @@ def _fmt(x: float, digits: int = 3) -> str:
     return f"{x:.{digits}g}"
 
 
+def bound_lines(bound: DelayBound, achieved: float) -> list[str]:
+    """The physical limit on the multiloop disk margin (fsw_sas.hardware_study.delay_bound)
+    beside ``achieved``, as a paragraph."""
+    ms = {k: 1e3 * v for k, v in bound.lags.items()}
+    limit = bound.disk_margin()
+    gain, phase = disk_gain_phase(limit)
+    needed = math.log(1.0 / REQUIRED_DISK_MARGIN + 0.5) / bound.unstable_root
+    return [f"The physical limit at {bound.velocity:g} ft/s: the airframe's unstable root is "
+            f"p = {bound.unstable_root:.2f} 1/s and the loop's delay tau = servo lag "
+            f"{ms['servo']:.1f} + half the frame {ms['hold']:.1f} + computation delay "
+            f"{ms['delay']:.1f} + filter group delay {ms['filter']:.1f} = {1e3 * bound.tau:.1f} "
+            f"ms, so any law's |T| at the servo inputs peaks at least at e^(p tau) = "
+            f"{bound.peak_t():.3f} and its multiloop disk margin is at most 1 / (e^(p tau) - "
+            f"1/2) = {limit:.3f} ({float(gain):.1f} dB / {float(phase):.1f} deg): the target "
+            f"{REQUIRED_DISK_MARGIN:.3f} would need tau <= {1e3 * needed:.1f} ms. The design "
+            f"made on x29 reaches {achieved:.3f}, {100 * achieved / limit:.0f} % of the limit. "
+            f"The true delays alone (the hold and the computation, {1e3 * bound.pure_delay:.1f} "
+            f"ms) would allow {bound.disk_margin(bound.pure_delay):.2f}; counting the servo's "
+            "and the filters' lags as delay makes the limit an estimate, not a theorem (they "
+            "are minimum phase: a law can lead part of them back, paying with "
+            "gain at the bending mode and up to the frame's Nyquist frequency). "
+            "docs/hardware.md gives the argument and its source.",
+            ""]
+
+
 def bending_cell(damping: float) -> str:
     """A bending damping ratio to four decimals: the paper's designs move the airframe's
     root by a few 1e-4, which three figures hide."""
@@ -262,13 +291,22 @@ def markdown(report: HardwareReport) -> str:
     passing = [c for cs in report.candidates.values() for c in cs if c.passes]
     lines += [f"Designs on x29 meeting every criterion at 1000 ft/s: {len(passing)} of "
               f"{sum(len(c) for c in report.candidates.values())}.", ""]
+    if "x29" in report.recommended:
+        lines += bound_lines(delay_bound(X29),
+                             float(report.recommended["x29"].margins.multiloop_disk_margin[0]))
     lines += ["## 5. The band: the best design of the weight grid at each velocity (x29)", ""]
     lines += _table(["V ft/s", "surfaces", "best multiloop disk", "best design",
-                     "classical designs", "recommended there", "paper's (compensated)"],
+                     "classical designs", "recommended there", "paper's (compensated)",
+                     "limit 1 / (e^(p tau) - 1/2)"],
                     [[_fmt(r["velocity_ft_s"], 4), r["surfaces"],
                       _fmt(r["best_multiloop_disk_margin"]), r["best_label"],
                       str(r["classical_designs"]), r["recommended"] or "none",
-                      _fmt(r["paper_multiloop_disk_margin"])] for r in report.band])
+                      _fmt(r["paper_multiloop_disk_margin"]),
+                      _fmt(r["delay_bound_disk_margin"])] for r in report.band])
+    above = [f"{r['surfaces']} at {_fmt(r['velocity_ft_s'], 4)} ft/s" for r in report.band
+             if r["best_multiloop_disk_margin"] > r["delay_bound_disk_margin"]]
+    lines += ["Best designs above the limit estimate (their law leads part of the servo's and "
+              f"the filters' lags back): {', '.join(above) or 'none'}.", ""]
     for kind, m in report.sweep.items():
         ok = SWEEP[m.meets_classical]
         disk = SWEEP[m.meets_disk]

@@ -47,6 +47,7 @@ from fsw_bringup_scripts.hardware_report import (
     _jsonable,
     _margin_cells,
     _table,
+    bound_lines,
     profile_rows,
 )
 from fsw_plant.hardware.profiles import IDEAL, X29
@@ -61,6 +62,7 @@ from fsw_sas.hardware_study import (
     Figures,
     airframe_bending,
     buildup,
+    delay_bound,
     figures,
     ideal_figures,
     recommended_weights,
@@ -183,8 +185,9 @@ def markdown(section: HardwareSection) -> str:
               "Z_T_dot, adds a little. Under the paper's stick noise the paper's design point "
               "flown compensated on x29 departs within 1.5 s in the graph (its servos saturate "
               "and a 0.1 disk margin does not survive it); the design made on x29 keeps its "
-              "servos below their rate "
-              "limits.", ""]
+              "servos below their rate limits.", ""]
+    made = section.designs[recommended_label()].margins.multiloop_disk_margin[0]
+    lines += bound_lines(delay_bound(X29), float(made))
     lines += [f"### Margins against velocity (every {SWEEP_STEP_FT_S:g} ft/s)", ""]
     rows = []
     for label, m in section.sweep.items():

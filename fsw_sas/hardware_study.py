@@ -17,6 +17,17 @@ frame loop of the computer's law, gains fixed at the design velocity unless said
   weights, and the one chosen: among those meeting every one of ``CRITERIA`` (below), the
   largest multiloop disk margin.
 
+- ``delay_bound``: what the airframe's unstable real root p and the loop's total delay tau
+  allow any law: the complementary sensitivity T = I - S at the servo inputs must be 1 at p
+  (in the root's direction), and a delay tau makes it T = e^(-s tau) T0 with T0 stable, so
+  its peak is at least e^(p tau) (the maximum modulus principle, [SP-2005] in
+  docs/hardware.md); the balanced disk margin 1 / ||S - I/2|| = 1 / ||I/2 - T|| is then at
+  most 1 / (e^(p tau) - 1/2). tau sums the servo's low-frequency lag, half the frame (the
+  hold), the computation delay and the sensor filter's group delay; only the hold and the
+  delay are true delays (the lags are minimum phase: a law could lead them back, paying
+  with gain where the bending mode and the frame's Nyquist frequency are), so the bound
+  counted with all of tau is the physics' estimate, with the true delays alone its floor.
+
 Criteria of a design on hardware, at the design velocity:
 
 - ``6 dB / 45 deg``: MIL-F-9490D's margins, every loop broken at a time, in the frame loop;
@@ -34,6 +45,7 @@ Criteria of a design on hardware, at the design velocity:
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -92,6 +104,61 @@ def recommended_weights(recommended: tuple[str, float, float, float] = RECOMMEND
     surfaces, rho, z_t_dot_weight, rate_weight = recommended
     return {"rho": rho, "gamma": CASES[surfaces].gamma, "beta": CASES[surfaces].beta,
             "z_t_dot_weight": z_t_dot_weight, "rate_weight": rate_weight}
+
+
+@dataclass(frozen=True)
+class DelayBound:
+    """The margin the unstable airframe root allows behind the loop's delay (module doc):
+    ``unstable_root`` p (1/s) at ``velocity`` ft/s, ``lags`` (s) by part: ``servo`` (the
+    slowest surface's low-frequency lag, 1/w or 2 zeta/w), ``hold`` (half the frame),
+    ``delay`` (the computation delay), ``filter`` (the slowest sensor filter's group delay at
+    low frequency, 1/w or 2 zeta/w)."""
+
+    velocity: float
+    unstable_root: float
+    lags: dict[str, float]
+
+    @property
+    def tau(self) -> float:
+        """The loop's total delay, s."""
+        return sum(self.lags.values())
+
+    @property
+    def pure_delay(self) -> float:
+        """Its true delays (the hold and the computation delay), s."""
+        return self.lags["hold"] + self.lags["delay"]
+
+    def peak_t(self, tau: float | None = None) -> float:
+        """The least peak of |T| any stabilizing law can have, e^(p tau) (default: ``tau``)."""
+        return math.exp(self.unstable_root * (self.tau if tau is None else tau))
+
+    def disk_margin(self, tau: float | None = None) -> float:
+        """The largest balanced disk margin any law can have, 1 / (e^(p tau) - 1/2)."""
+        return 1.0 / (self.peak_t(tau) - 0.5)
+
+
+def _lag(bandwidth: float | None, damping: float | None) -> float:
+    """Low-frequency group delay (s) of a first-order lag (damping None) or a second-order
+    one; 0 for none."""
+    if bandwidth is None:
+        return 0.0
+    return (1.0 if damping is None else 2.0 * damping) / bandwidth
+
+
+def delay_bound(hardware: HardwareProfile, velocity: float = DESIGN_VELOCITY,
+                measurements: tuple[str, ...] = ()) -> DelayBound:
+    """``DelayBound`` of ``hardware`` at ``velocity`` ft/s (flexible airframe), the filter lag
+    the slowest among ``measurements`` (default: every measurement of the profile)."""
+    lam = np.linalg.eigvals(linearize(velocity).A)
+    p = float(np.max(lam.real[np.abs(lam.imag) < 1e-9 * np.abs(lam).max()]))
+    names = measurements or tuple(hardware.sensors)
+    servos = hardware.servos.values() if hardware.servos is not None else ()
+    computer = hardware.computer
+    lags = {"servo": max((_lag(v.bandwidth_rad_s, v.damping) for v in servos), default=0.0),
+            "hold": 0.5 * (computer.frame_s or 0.0), "delay": computer.delay_s,
+            "filter": max((_lag(hardware.sensor(y).bandwidth_rad_s, hardware.sensor(y).damping)
+                           for y in names), default=0.0)}
+    return DelayBound(velocity, p, lags)
 
 
 @dataclass(frozen=True)

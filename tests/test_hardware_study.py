@@ -12,11 +12,14 @@ from fsw_bringup_scripts.hardware_report import FIGURE_HEAD, _figure_row
 from fsw_bringup_scripts.hardware_section import designs, recommended_label
 from fsw_plant.hardware.plant import HardwarePlant
 from fsw_plant.hardware.profiles import X29
+from fsw_plant.model import linearize
 from fsw_plant.paper import DESIGN_VELOCITY
 from fsw_sas.cases import CASES
 from fsw_sas.frame_law import FrameLaw
+from fsw_sas.frequency_response import frequency_grid
 from fsw_sas.hardware_design import design_on_hardware, schedule_on_hardware
 from fsw_sas.hardware_margins import (
+    FrameLoop,
     frame_closed_loop,
     frame_loop_arrays,
     frame_margins,
@@ -30,6 +33,7 @@ from fsw_sas.hardware_study import (
     RECOMMENDED_X29,
     airframe_bending,
     buildup,
+    delay_bound,
     figures,
     recommend,
     recommended_weights,
@@ -160,3 +164,26 @@ def test_the_designs_table_shows_the_flown_loops_bending_root_and_boundaries(des
             inside, outside = (v + (DESIGN_VELOCITY - v) * 0.01, v - (DESIGN_VELOCITY - v) * 0.01)
             radius = frame_spectral_radius(frame_loop_arrays(X29, [inside, outside], law, DT))
             assert radius[0] < 1.0 < radius[1], (label, boundary.direction, v, radius)
+
+
+def test_the_unstable_root_behind_the_delay_bounds_the_multiloop_margin():
+    """p and tau come from the airframe and the profile's parts; the design made on x29 keeps
+    |T| = |I - S| above e^(p tau) at the servo inputs (the estimate with every lag as delay,
+    so also the true delays'), its multiloop disk margin below 1 / (e^(p tau) - 1/2), and
+    that limit is below the 6 dB / 45 deg disk: the target is out of reach on x29 at the
+    design velocity."""
+    bound = delay_bound(X29)
+    lam = np.linalg.eigvals(linearize(DESIGN_VELOCITY).A)
+    assert bound.unstable_root == pytest.approx(lam.real.max()) and bound.unstable_root > 0
+    servo, sensor = X29.servos["canard"], X29.sensor("n_z")
+    assert bound.lags == pytest.approx({
+        "servo": 1.0 / servo.bandwidth_rad_s, "hold": X29.computer.frame_s / 2,
+        "delay": X29.computer.delay_s, "filter": 2 * sensor.damping / sensor.bandwidth_rad_s})
+    law = design_on_hardware(X29, DESIGN_VELOCITY, DT, **recommended_weights()).law
+    arrays = frame_loop_arrays(X29, [DESIGN_VELOCITY], law, DT)
+    S = FrameLoop(arrays).sensitivity(frequency_grid(arrays.frame))[0]
+    peak = np.abs(np.linalg.eigvals(np.eye(len(law.surfaces)) - S)).max()
+    assert peak >= bound.peak_t() > bound.peak_t(bound.pure_delay) > 1.0
+    achieved = frame_margins(arrays).multiloop_disk_margin[0]
+    assert achieved <= bound.disk_margin() < REQUIRED_DISK_MARGIN
+    assert bound.disk_margin(bound.pure_delay) > REQUIRED_DISK_MARGIN
