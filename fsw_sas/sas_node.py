@@ -115,7 +115,7 @@ class SasNode(Node):
                                            self.protocol.law_in_force(), law, values["dt"])
             elif self.protocol.would_blend(law):
                 require_stable_blend(_frozen_plant(values["velocity_ft_s"]),
-                                     self.protocol.law_in_force(), law)
+                                     self.protocol.law_in_force(), law, values["dt"])
         except BlendRefusedError as err:
             self.refused_blends += 1
             return f"{err} (at {values['velocity_ft_s']:g} ft/s)"
