@@ -88,6 +88,10 @@ from fsw_sas.sas_frame import Law, blendable, carried_state, initial_state, off_
 
 #: Most commands kept for samples not yet received.
 MAX_COMMANDS = 1000
+#: A switch of gains is said at INFO at most this often (s, ``clock``'s time); the switches
+#: between say DEBUG and the next INFO counts them (a scheduler may switch every frame; each
+#: change is on /fsw/gain_changes and the gains in force in /diagnostics).
+GAINS_INFO_PERIOD_S = 5.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -182,6 +186,7 @@ class SasProtocol:
             (), None, None)
         self.answered = self.saturated = self.saturated_since_report = 0
         self.blends = 0
+        self._gains_said_at, self._gains_unsaid = -math.inf, 0
         self.command_lost = False
         self.command_losses = 0
         self._command_known = False
@@ -229,7 +234,19 @@ class SasProtocol:
         self._install(law)
         self.velocity_ft_s = velocity_ft_s
         self._announce = (law, velocity_ft_s, 0.0)
-        return [Log("info", f"gains now: {law.description}")]
+        return [self._gains_now(law.description)]
+
+    def _gains_now(self, description: str) -> Log:
+        """The switch's log line: INFO, or DEBUG within GAINS_INFO_PERIOD_S of the last INFO
+        (the next INFO counts those)."""
+        now = self.clock()
+        if now - self._gains_said_at < GAINS_INFO_PERIOD_S:
+            self._gains_unsaid += 1
+            return Log("debug", f"gains now: {description}")
+        since = (f" ({self._gains_unsaid} more changes in the last "
+                 f"{now - self._gains_said_at:.1f} s)" if self._gains_unsaid else "")
+        self._gains_said_at, self._gains_unsaid = now, 0
+        return Log("info", f"gains now: {description}{since}")
 
     def _install(self, law: Law) -> None:
         self.u_prev = carried_state(self.law, law, self.u_prev)
