@@ -44,14 +44,14 @@ PROBE_S = 1.0
 FAST_DDS_VENDOR = b"\x01\x0f"
 LOCK_DIR = Path(tempfile.gettempdir())
 #: The slowest modules, slowest first (module time in an xdist run of the whole suite, s, on
-#: the loaded 2-core machine: 354, 178, 155, 152, 147, 102, 83, 70, 66, 64, 60, 55; the next
-#: 39). They start first, so that the workers (``--dist loadfile``: a module's tests on one
-#: worker, its module fixtures once) finish together; the rest keep their order.
+#: the quiet 2-core machine: 130, 69, 51, 47, 42, 32, 30, 25, 23, 22, 21, 21; the next 20, of
+#: 803 s in all). They start first, so that the workers (``--dist loadfile``: a module's tests
+#: on one worker, its module fixtures once) finish together; the rest keep their order.
 FIRST_MODULES = (
-    "test_envelope_graph.py", "test_cross_host.py", "test_cli_errors.py", "test_graph_bag.py",
-    "test_margins.py", "test_paper.py", "test_graph_stick_rms.py", "test_external_recorder.py",
-    "test_graph_lockstep.py", "test_scenario_departure.py", "test_graph_processes.py",
-    "test_demo.py",
+    "test_envelope_graph.py", "test_cross_host.py", "test_envelope_x29.py", "test_paper.py",
+    "test_cli_errors.py", "test_graph_bag.py", "test_margins.py", "test_signals.py",
+    "test_scenario_departure.py", "test_live.py", "test_external_recorder.py",
+    "test_graph_stick_rms.py",
 )
 #: The lock files held (open) for the life of this process.
 _held: list = []
