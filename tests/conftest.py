@@ -24,6 +24,7 @@ from __future__ import annotations
 import fcntl
 import importlib.util
 import os
+import subprocess
 import sys
 import tempfile
 import time
@@ -235,6 +236,19 @@ def other_ros_domain() -> int:
         _taken["other"] = reserve_domain(OTHER_DOMAINS, OTHER_DOMAINS.start
                                          + os.getpid() % len(OTHER_DOMAINS))
     return _taken["other"]
+
+
+@pytest.fixture
+def children():
+    """The ``fsw-run --nodes ...`` processes a test started (append them): killed if still
+    running afterwards, each one's exit code and the end of its output printed."""
+    procs: list[subprocess.Popen] = []
+    yield procs
+    for proc in procs:
+        if proc.poll() is None:
+            proc.kill()
+        out = proc.communicate(timeout=10)[0]
+        print(f"--- {' '.join(proc.args[3:5])} (exit {proc.returncode}):\n{out[-4000:]}")
 
 
 @pytest.fixture

@@ -91,17 +91,6 @@ def _start(node: str, *extra: str) -> subprocess.Popen:
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
 
-@pytest.fixture
-def children():
-    procs: list[subprocess.Popen] = []
-    yield procs
-    for proc in procs:
-        if proc.poll() is None:
-            proc.kill()
-        out = proc.communicate(timeout=10)[0]
-        print(f"--- {' '.join(proc.args[3:5])} (exit {proc.returncode}):\n{out[-4000:]}")
-
-
 def test_per_process_hardware_graph_equals_the_offline_loop(ros_context, children, capfd):
     probe = Probe(ros_context)
     executor = make_executor("single", ros_context)
