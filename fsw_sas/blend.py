@@ -18,6 +18,7 @@ destabilizes the short period or the bending mode (real parts of order 1 1/s) is
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -108,11 +109,19 @@ def require_stable_blend(plant: control.StateSpace, old: ControlLaw,
     check = check_blend(plant, old, new, dt=dt)
     limit = MAX_DIVERGENCE_PER_S if dt is None else max(MAX_DIVERGENCE_PER_S,
                                                          float(check.max_real[0]))
-    beyond = check.max_real > limit
+    refuse_beyond(check.fractions, check.max_real, limit, "frozen closed loop",
+                  "largest real part")
+    return check
+
+
+def refuse_beyond(fractions: Sequence[float], rates: np.ndarray, limit: float, loop: str,
+                  measure: str) -> None:
+    """Raise BlendRefusedError at the first of ``fractions`` whose divergence rate (1/s, of
+    ``loop``, reported as ``measure``) exceeds ``limit`` 1/s; nothing if none does."""
+    beyond = np.asarray(rates) > limit
     if beyond.any():
         k = int(np.argmax(beyond))
         raise BlendRefusedError(
-            f"blend refused: frozen closed loop unstable at fraction {check.fractions[k]:.3f} "
-            f"(largest real part {check.max_real[k]:+.3g} 1/s: it doubles in "
-            f"{math.log(2.0) / check.max_real[k]:.3g} s, under {MIN_TIME_TO_DOUBLE_S:g} s)")
-    return check
+            f"blend refused: {loop} unstable at fraction {fractions[k]:.3f} "
+            f"({measure} {rates[k]:+.3g} 1/s: it doubles in "
+            f"{math.log(2.0) / rates[k]:.3g} s, under {MIN_TIME_TO_DOUBLE_S:g} s)")

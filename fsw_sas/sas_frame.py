@@ -29,7 +29,6 @@ the frame, N = frame / dt plant steps.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import replace
 
@@ -38,12 +37,7 @@ import numpy as np
 from fsw_plant.contract.checks import Rejection, format_ns
 from fsw_plant.hardware.profiles import HardwareProfile
 from fsw_plant.model import SURFACES
-from fsw_sas.blend import (
-    CHECK_FRACTIONS,
-    MAX_DIVERGENCE_PER_S,
-    MIN_TIME_TO_DOUBLE_S,
-    BlendRefusedError,
-)
+from fsw_sas.blend import CHECK_FRACTIONS, MAX_DIVERGENCE_PER_S, refuse_beyond
 from fsw_sas.control_law import KNOWN_SIGNALS, ControlLaw, LawError
 from fsw_sas.frame_law import FrameLaw
 
@@ -129,11 +123,6 @@ def require_stable_frame_blend(hardware: HardwareProfile, velocity_ft_s: float, 
     F = frame_closed_loop(arrays, frame_plant(one))
     with np.errstate(divide="ignore"):
         rate = np.log(np.abs(np.linalg.eigvals(F)).max(axis=1)) / arrays.frame
-    beyond = rate > max(MAX_DIVERGENCE_PER_S, rate[0])
-    if beyond.any():
-        k = int(np.argmax(beyond))
-        raise BlendRefusedError(
-            f"blend refused: frozen frame loop on {hardware.name} unstable at fraction "
-            f"{fractions[k]:.3f} (divergence {rate[k]:+.3g} 1/s: it doubles in "
-            f"{math.log(2.0) / rate[k]:.3g} s, under {MIN_TIME_TO_DOUBLE_S:g} s)")
+    refuse_beyond(fractions, rate, max(MAX_DIVERGENCE_PER_S, rate[0]),
+                  f"frozen frame loop on {hardware.name}", "divergence")
     return rate
