@@ -25,7 +25,7 @@ import signal
 import subprocess
 import time
 import uuid
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 
 #: The /24 the hosts' addresses are taken from (reserved for network testing, RFC 2544).
 SUBNET_PREFIX = "198.18.0."
@@ -72,6 +72,19 @@ def nftables_unavailable() -> str | None:
     if shutil.which("nft") is None:
         return "no nft command (install nftables: apt-get install -y nftables)"
     return None
+
+
+@contextlib.contextmanager
+def made_network(roles: Sequence[str], tag: str | None = None) -> Iterator[TestNetwork]:
+    """A ``TestNetwork`` of ``roles`` created for the block and deleted afterwards, whatever
+    happened; then asserts that none of its namespaces is left behind."""
+    net = TestNetwork(roles, tag=tag)
+    try:
+        net.create()
+        yield net
+    finally:
+        net.delete()
+    assert not net.existing(), f"namespaces left behind: {net.existing()}"
 
 
 class TestNetwork:

@@ -6,6 +6,7 @@ finds the table complete, and each worker's address is on the rows it flew."""
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import time
@@ -19,7 +20,7 @@ pytest.importorskip("pyarrow")
 from fsw_bringup_scripts.campaign import check_table
 from fsw_bringup_scripts.campaign_spec import load_spec
 from fsw_bringup_scripts.campaign_tasks import read_results, tasks
-from tests.netns import TestNetwork, namespaces_unavailable
+from tests.netns import made_network, namespaces_unavailable
 
 ROLES = ("scheduler", "worker1", "worker2", "client")
 PORT = 8786
@@ -41,13 +42,8 @@ pytestmark = pytest.mark.skipif(namespaces_unavailable() is not None,
 
 @pytest.fixture
 def network():
-    net = TestNetwork(ROLES, tag=f"fswc{__import__('os').getpid() % 100000}")
-    try:
-        net.create()
+    with made_network(ROLES, tag=f"fswc{os.getpid() % 100000}") as net:
         yield net
-    finally:
-        net.delete()
-    assert not net.existing(), f"namespaces left behind: {net.existing()}"
 
 
 def test_a_campaign_flies_on_workers_on_other_hosts(tmp_path, network):

@@ -49,7 +49,13 @@ from host_graph import (
     detection_and_resume,
     offline_states,
 )
-from netns import MULTICAST_TABLE, TestNetwork, namespaces_unavailable, nftables_unavailable
+from netns import (
+    MULTICAST_TABLE,
+    TestNetwork,
+    made_network,
+    namespaces_unavailable,
+    nftables_unavailable,
+)
 
 #: Lockstep steps per loss condition (dt = 1 ms).
 LOCKSTEP_STEPS = {0: 2000, 5: 2000, 20: 1000}
@@ -64,13 +70,8 @@ def network() -> Iterator[TestNetwork]:
     reason = namespaces_unavailable()
     if reason is not None:
         pytest.skip(f"cannot make network namespaces as test hosts: {reason}")
-    net = TestNetwork(ROLES)
-    try:
-        net.create()
+    with made_network(ROLES) as net:
         yield net
-    finally:
-        net.delete()
-    assert not net.existing(), f"namespaces left behind: {net.existing()}"
 
 
 @pytest.fixture
