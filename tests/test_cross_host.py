@@ -247,8 +247,9 @@ def test_lockstep_link_cut_watchdog_engages_and_loop_resumes(network, graph, cap
     # node is rediscovered, as it does for a dead gust node.
     first_off = int(k[differ[0]]) if differ.size else n + 1
     assert first_off > stuck[1], (first_off, stuck)
-    # The watchdog timer ticks every min(0.05, lockstep_timeout / 4) s.
-    bound = timeout + min(0.05, timeout / 4)
+    # The watchdog timer ticks every min(0.05, lockstep_timeout / 4) s, and the second tick
+    # past the deadline declares the timeout (fsw_plant.plant_lockstep).
+    bound = timeout + 2 * min(0.05, timeout / 4)
     for length, detected, back in times:
         assert detected <= bound + SLACK, (length, detected)
         assert back < 3.0, (length, back)
